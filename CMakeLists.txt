@@ -1,0 +1,145 @@
+cmake_minimum_required(VERSION 3.16)
+
+# The version lives in one place, include/crane_servo/version.hpp.
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/crane_servo/version.hpp" _crane_servo_version
+     REGEX "^#define CRANE_SERVO_VERSION_STRING ")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" _crane_servo_version "${_crane_servo_version}")
+
+project(crane_servo
+        VERSION ${_crane_servo_version}
+        DESCRIPTION "Discrete-time servo controller for overhead cranes"
+        LANGUAGES C CXX)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_crane_servo_top_level ON)
+else()
+  set(_crane_servo_top_level OFF)
+endif()
+
+option(CRANE_SERVO_BUILD_TESTS "Build the C++ unit tests" ${_crane_servo_top_level})
+option(CRANE_SERVO_PYTHON "Build the shared library for the Python wheel (scikit-build-core)" OFF)
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# Bare-metal toolchains (cmake/cortex-*.cmake) set CMAKE_SYSTEM_NAME to Generic.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(CRANE_SERVO_BARE_METAL ON)
+else()
+  set(CRANE_SERVO_BARE_METAL OFF)
+endif()
+
+# Flags of every target this project compiles (not imposed on consumers of the headers).
+function(crane_servo_strict target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF C_EXTENSIONS OFF)
+endfunction()
+
+# ---- Header-only controller ----------------------------------------------------------------
+add_library(crane_servo_servo INTERFACE)
+add_library(crane_servo::servo ALIAS crane_servo_servo)
+set_target_properties(crane_servo_servo PROPERTIES EXPORT_NAME servo)
+target_include_directories(crane_servo_servo INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(crane_servo_servo INTERFACE cxx_std_17)
+target_link_libraries(crane_servo_servo INTERFACE Eigen3::Eigen)
+
+# ---- C ABI (src/) ----------------------------------------------------------------------------
+# One source, built as a shared library (Python harness) and a static one (firmware, C/C++
+# programs). No exceptions or RTTI: nothing can be thrown across the ABI.
+function(crane_servo_add_c_api target type)
+  add_library(${target} ${type} ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp)
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${target} PRIVATE crane_servo_servo)
+  target_compile_options(${target} PRIVATE -fno-exceptions -fno-rtti)
+  if(CRANE_SERVO_BARE_METAL)
+    target_compile_definitions(${target} PRIVATE CRANE_SERVO_BARE_METAL)
+  else()
+    # The double build must match the Python twin to 1e-9 V: no fused multiply-add.
+    target_compile_options(${target} PRIVATE -ffp-contract=off)
+  endif()
+  set_target_properties(${target} PROPERTIES
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  crane_servo_strict(${target})
+endfunction()
+
+crane_servo_add_c_api(crane_servo_static STATIC)
+add_library(crane_servo::crane_servo_static ALIAS crane_servo_static)
+set_target_properties(crane_servo_static PROPERTIES
+  OUTPUT_NAME crane_servo_static
+  EXPORT_NAME crane_servo_static)
+if(NOT CRANE_SERVO_BARE_METAL)
+  set_target_properties(crane_servo_static PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
+
+set(_crane_servo_installed_targets crane_servo_servo crane_servo_static)
+if(NOT CMAKE_CROSSCOMPILING)
+  crane_servo_add_c_api(crane_servo SHARED)
+  add_library(crane_servo::crane_servo ALIAS crane_servo)
+  target_compile_definitions(crane_servo PRIVATE CRANE_SERVO_BUILDING_SHARED)
+  set_target_properties(crane_servo PROPERTIES OUTPUT_NAME crane_servo EXPORT_NAME crane_servo)
+  if(NOT CRANE_SERVO_PYTHON)
+    # A wheel cannot hold symlinks, so the Python build ships a plain libcrane_servo.so.
+    set_target_properties(crane_servo PROPERTIES
+      VERSION ${PROJECT_VERSION}
+      SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  endif()
+  list(APPEND _crane_servo_installed_targets crane_servo)
+endif()
+
+# ---- Install ---------------------------------------------------------------------------------
+if(CRANE_SERVO_PYTHON)
+  # scikit-build-core: the library and its C header go into the wheel, nothing else.
+  install(TARGETS crane_servo
+          LIBRARY DESTINATION crane_servo/_lib
+          RUNTIME DESTINATION crane_servo/_lib)
+  install(FILES ${PROJECT_SOURCE_DIR}/include/crane_servo/crane_servo.h
+          DESTINATION crane_servo/_lib/include/crane_servo)
+else()
+  include(CMakePackageConfigHelpers)
+  set(_crane_servo_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/crane_servo)
+
+  install(TARGETS ${_crane_servo_installed_targets}
+          EXPORT crane_servoTargets
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.h" PATTERN "*.hpp")
+  install(EXPORT crane_servoTargets
+          NAMESPACE crane_servo::
+          DESTINATION ${_crane_servo_cmake_dir})
+
+  configure_package_config_file(
+    ${PROJECT_SOURCE_DIR}/cmake/crane_servoConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/crane_servoConfig.cmake
+    INSTALL_DESTINATION ${_crane_servo_cmake_dir})
+  # 0.x: a minor release may break the API.
+  write_basic_package_version_file(
+    ${PROJECT_BINARY_DIR}/crane_servoConfigVersion.cmake
+    VERSION ${PROJECT_VERSION}
+    COMPATIBILITY SameMinorVersion)
+  install(FILES
+          ${PROJECT_BINARY_DIR}/crane_servoConfig.cmake
+          ${PROJECT_BINARY_DIR}/crane_servoConfigVersion.cmake
+          DESTINATION ${_crane_servo_cmake_dir})
+endif()
+
+# ---- Tests -----------------------------------------------------------------------------------
+if(CRANE_SERVO_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---- Firmware hook ---------------------------------------------------------------------------
+# firmware_sim/ (the Cortex-M firmware) joins the build once it exists, for the arm toolchains.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware_sim/CMakeLists.txt AND CMAKE_CROSSCOMPILING)
+  add_subdirectory(firmware_sim)
+endif()

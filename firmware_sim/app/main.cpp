@@ -1,0 +1,299 @@
+/*
+ * crane_servo firmware: one application for every board.
+ *
+ * Boot: hal_init, configure the statically allocated controller from the generated gains
+ * (a refused configuration = safe state + fault flag, exit status 2). Then:
+ *  - replay mode (PIL), when the HAL finds a replay input stream (app/replay_format.h):
+ *    reset, run every sample through the controller, starting each move of the list when
+ *    the previous one is done, write one output record per sample and a trailer, exit 0;
+ *  - live mode otherwise: Ts tick from the HAL, read the encoders, step, write the voltages;
+ *    on a fault: 0 V, fault flag, and stay in the safe state (the controller latches it).
+ *
+ * Budget: in replay mode every block of steps is timed with hal_cycle_counter() (SysTick on
+ * Cortex-M), with the I/O and the conversions at the edges outside the timed region. A
+ * calibration block of nops gives instructions per tick (under QEMU -icount shift=0 one
+ * instruction = 1 ns of virtual time), so instructions per step = ticks * (insn/tick) / steps.
+ * No printf anywhere: logs are built with app/fmt.c.
+ */
+#include <cstdint>
+#include <cstring>
+
+#include "controller_port.hpp"
+#include "fmt.h"
+#include "hal.h"
+#include "replay_format.h"
+
+#ifndef CRANE_SERVO_FW_LIVE_TICKS
+#define CRANE_SERVO_FW_LIVE_TICKS 0 /* live mode: 0 = run forever, else stop after N ticks */
+#endif
+#ifndef CRANE_SERVO_FW_BLOCK
+#define CRANE_SERVO_FW_BLOCK 50 /* samples per I/O block (and per timed block) */
+#endif
+
+namespace {
+
+constexpr const char* kReplayIn = "crane_replay_in.bin";
+constexpr const char* kReplayOut = "crane_replay_out.bin";
+constexpr uint32_t kCalibShort = 100u;   /* calibration loop iterations, short run */
+constexpr uint32_t kCalibLong = 1100u;   /* ... and long run */
+
+enum ExitStatus : int {
+    kExitOk = 0,
+    kExitConfig = 2,
+    kExitStream = 3,
+    kExitFormat = 4,
+    kExitReset = 5,
+};
+
+/* Static buffers: one block of samples in, one block of records out. */
+cs_replay_sample g_in[CRANE_SERVO_FW_BLOCK];
+fw::Scalar g_y[CRANE_SERVO_FW_BLOCK][3];
+fw::Scalar g_u[CRANE_SERVO_FW_BLOCK][2];
+cs_replay_out_record g_out[CRANE_SERVO_FW_BLOCK];
+cs_replay_move g_moves[CS_REPLAY_MAX_MOVES];
+
+/* Calibration: a counted loop whose body is exactly kCalibBody instructions (98 nops,
+ * subs, bne), run `iterations` times between two counter reads. Under -icount shift=0 every
+ * instruction (a taken branch included) is one tick of virtual time, so the difference of a
+ * long and a short run is (kCalibLong - kCalibShort) * kCalibBody instructions exactly, with
+ * the counter-read overhead cancelled. */
+constexpr uint32_t kCalibBody = 100u;
+#if defined(__ARM_ARCH_ISA_THUMB) && __ARM_ARCH_ISA_THUMB == 1
+#define CALIB_SUBS "sub %0, #1\n\t" /* Thumb-1 (gcc's divided syntax): the 16-bit SUBS */
+#else
+#define CALIB_SUBS "subs %0, %0, #1\n\t"
+#endif
+__attribute__((noinline)) uint32_t time_calib_loop(uint32_t iterations) {
+#if defined(__arm__) || defined(__thumb__)
+    const uint32_t t0 = hal_cycle_counter();
+    __asm__ volatile(
+        "1:\n\t"
+        ".rept 98\n\tnop\n\t.endr\n\t"
+        CALIB_SUBS
+        "bne 1b"
+        : "+l"(iterations)
+        :
+        : "cc", "memory");
+    return hal_cycle_counter() - t0;
+#else
+    (void)iterations; /* host: no instruction count, the budget figures stay 0 */
+    return 0u;
+#endif
+}
+
+bool read_exact(void* buf, uint32_t n) { return hal_stream_read(buf, n) == n; }
+
+void safe_state(uint32_t faults) {
+    static const float zero[2] = {0.0f, 0.0f};
+    hal_write_voltages(zero);
+    hal_set_fault(faults);
+}
+
+int run_replay() {
+    cs_replay_in_header h;
+    if (!read_exact(&h, sizeof h) || h.magic != CS_REPLAY_MAGIC_IN || h.version != CS_REPLAY_VERSION ||
+        h.n_moves > CS_REPLAY_MAX_MOVES) {
+        hal_log("replay: bad header\n");
+        return kExitFormat;
+    }
+    if (h.n_moves > 0u && !read_exact(g_moves, h.n_moves * sizeof(cs_replay_move))) {
+        hal_log("replay: short move list\n");
+        return kExitFormat;
+    }
+    if (fw::reset(fw::from_float(h.x0), fw::from_float(h.l0)) != 0) {
+        hal_log("replay: reset refused\n");
+        return kExitReset;
+    }
+
+    hal_tick_start(0u); /* free-running: the counter runs, nobody waits */
+    const uint32_t calib_ticks = time_calib_loop(kCalibLong) - time_calib_loop(kCalibShort);
+
+    cs_replay_out_trailer t;
+    std::memset(&t, 0, sizeof t);
+    t.magic = CS_REPLAY_MAGIC_TRAILER;
+    t.version = CS_REPLAY_VERSION;
+    t.first_fault = 0xFFFFFFFFu;
+    t.cycle_hz = hal_cycle_hz();
+    t.calib_instructions = (kCalibLong - kCalibShort) * kCalibBody;
+    t.calib_ticks = calib_ticks;
+    std::strncpy(t.board, hal_board_name(), sizeof t.board - 1);
+
+    uint32_t next_move = 0u;
+    uint32_t done = 0u;
+    uint64_t step_ticks = 0u;
+    int status = kExitOk;
+    while (done < h.n_samples) {
+        uint32_t n = h.n_samples - done;
+        if (n > CRANE_SERVO_FW_BLOCK) {
+            n = CRANE_SERVO_FW_BLOCK;
+        }
+        if (!read_exact(g_in, n * sizeof(cs_replay_sample))) {
+            hal_log("replay: short sample stream\n");
+            status = kExitFormat;
+            break;
+        }
+        for (uint32_t k = 0; k < n; ++k) {
+            for (int i = 0; i < 3; ++i) {
+                g_y[k][i] = fw::from_float(g_in[k].y[i]);
+            }
+        }
+        /* Steps of the block; a move starts between timed runs, never inside one. The timed
+         * loop holds exactly what a control loop does per sample: step, keep the voltages and
+         * the step's status bits, decide whether the move is over. */
+        uint32_t k = 0u;
+        while (k < n) {
+            int move_status = 0;
+            if (!fw::moving() && next_move < h.n_moves) {
+                const cs_replay_move& m = g_moves[next_move++];
+                move_status = fw::start_move(fw::from_float(m.x_target), fw::from_float(m.l_target),
+                                             m.hoist_zone);
+            }
+            const uint32_t first = k;
+            const uint32_t t0 = hal_cycle_counter();
+            for (; k < n; ++k) {
+                const int s = fw::step(g_y[k][0], g_y[k][1], g_y[k][2], g_u[k]);
+                const fw::StepInfo info = fw::last_step_info();
+                g_out[k].status = static_cast<uint8_t>(s);
+                g_out[k].faults = info.faults;
+                g_out[k].flags = info.flags;
+                g_out[k].phase = info.phase;
+                if (!fw::moving() && next_move < h.n_moves) {
+                    ++k;
+                    break;
+                }
+            }
+            const uint32_t ticks = hal_cycle_counter() - t0;
+            const uint32_t steps = k - first;
+            step_ticks += ticks;
+            t.steps_timed += steps;
+            /* Slowest block per step: ticks/steps compared as cross products. */
+            if (t.max_block_steps == 0u ||
+                (uint64_t)ticks * t.max_block_steps > (uint64_t)t.max_block_ticks * steps) {
+                t.max_block_ticks = ticks;
+                t.max_block_steps = steps;
+            }
+            if (move_status != 0 && g_out[first].status == 0u) {
+                g_out[first].status = static_cast<uint8_t>(move_status); /* refused move */
+            }
+        }
+        for (k = 0; k < n; ++k) {
+            g_out[k].u[0] = fw::to_float(g_u[k][0]);
+            g_out[k].u[1] = fw::to_float(g_u[k][1]);
+            if (g_out[k].status == 7u && t.first_fault == 0xFFFFFFFFu) {
+                t.first_fault = done + k;
+                safe_state(g_out[k].faults);
+            }
+        }
+        if (hal_stream_write(g_out, n * sizeof(cs_replay_out_record)) != 0) {
+            status = kExitStream;
+            break;
+        }
+        done += n;
+    }
+    t.n_samples = done;
+    t.status = static_cast<uint32_t>(status);
+    t.step_ticks = step_ticks > 0xFFFFFFFFu ? 0xFFFFFFFFu : static_cast<uint32_t>(step_ticks);
+    if (calib_ticks > 0u && t.steps_timed > 0u) {
+        t.insn_per_step_x100 = static_cast<uint32_t>(
+            (step_ticks * t.calib_instructions * 100u) / ((uint64_t)calib_ticks * t.steps_timed));
+    }
+    if (hal_stream_write(&t, sizeof t) != 0 && status == kExitOk) {
+        status = kExitStream;
+    }
+    hal_stream_close();
+
+    hal_log("replay: ");
+    log_kv("samples", done);
+    log_kv("steps_timed", t.steps_timed);
+    log_kv("step_ticks", t.step_ticks);
+    log_kv("cycle_hz", t.cycle_hz);
+    log_kv("calib_insn", t.calib_instructions);
+    log_kv("calib_ticks", t.calib_ticks);
+    log_kv_x100("insn_per_step", t.insn_per_step_x100);
+    log_kv_x100("max_block_insn_per_step",
+                t.max_block_steps == 0u || calib_ticks == 0u
+                    ? 0u
+                    : static_cast<uint32_t>((uint64_t)t.max_block_ticks * t.calib_instructions * 100u /
+                                            ((uint64_t)calib_ticks * t.max_block_steps)));
+    if (t.first_fault != 0xFFFFFFFFu) {
+        log_kv("first_fault", t.first_fault);
+    }
+    hal_log("\n");
+    return status;
+}
+
+/* Live mode: the control loop at Ts. */
+int run_live() {
+    int32_t counts[3];
+    fw::Scalar y[3];
+    fw::Scalar u[2];
+    float volts[2];
+    hal_read_encoders(counts);
+    if (fw::reset(fw::from_counts(counts[0], 0), fw::from_counts(counts[1], 1)) != 0) {
+        safe_state(0x80u);
+        return kExitReset;
+    }
+    hal_tick_start(fw::sample_time_us());
+    uint32_t faults = 0u;
+    uint32_t overruns = 0u;
+    const uint32_t limit = CRANE_SERVO_FW_LIVE_TICKS;
+    for (uint32_t tick = 0u; limit == 0u || tick < limit; ++tick) {
+        overruns += hal_wait_tick();
+        if (faults != 0u) {
+            safe_state(faults); /* stay safe: 0 V every tick, until a reset of the board */
+            continue;
+        }
+        if (hal_read_encoders(counts) != 0) {
+            faults = 0x40u; /* encoder read failure (firmware-level fault bit) */
+            safe_state(faults);
+            continue;
+        }
+        for (int i = 0; i < 3; ++i) {
+            y[i] = fw::from_counts(counts[i], i);
+        }
+        if (fw::step(y[0], y[1], y[2], u) != 0) {
+            faults = fw::last_step_info().faults | 0x100u;
+            safe_state(faults);
+            continue;
+        }
+        volts[0] = fw::to_float(u[0]);
+        volts[1] = fw::to_float(u[1]);
+        hal_write_voltages(volts);
+    }
+    hal_log("live: ");
+    log_kv("ticks", CRANE_SERVO_FW_LIVE_TICKS);
+    log_kv("overruns", overruns);
+    log_kv("faults", faults);
+    hal_log("\n");
+    return faults != 0u ? 1 : kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    hal_init(argc, argv);
+    hal_log("crane_servo_fw board=");
+    hal_log(hal_board_name());
+    hal_log(" scalar=");
+    hal_log(fw::kScalarName);
+    hal_log("\n");
+
+    const int cfg = fw::configure();
+    if (cfg != 0) {
+        safe_state(0x80u);
+        hal_log("config refused: ");
+        hal_log(fw::configure_message(cfg));
+        hal_log("\n");
+        return kExitConfig;
+    }
+
+    const int opened = hal_stream_open(kReplayIn, kReplayOut);
+    if (opened == 0) {
+        return run_replay();
+    }
+    if (opened == -2) {
+        hal_log("replay: cannot open the output stream\n");
+        return kExitStream;
+    }
+    return run_live();
+}

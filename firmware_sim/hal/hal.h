@@ -1,0 +1,72 @@
+/*
+ * The firmware's hardware abstraction: everything the application needs from a board, and
+ * nothing else. One implementation per platform (hal/posix, hal/mps2, hal/microbit); the
+ * application (app/) is the same source on all of them.
+ *
+ * Timing: hal_tick_start(period_us) starts the Ts tick; hal_wait_tick() blocks until the next
+ * one. period_us == 0 means "free-running" (replay/PIL: no waiting, the cycle counter still
+ * runs). hal_cycle_counter() is a free-running 32-bit counter at hal_cycle_hz() (SysTick
+ * extended by its wrap interrupt on Cortex-M, CLOCK_MONOTONIC nanoseconds on POSIX).
+ *
+ * I/O: live measurements come from hal_read_encoders() (counts) and voltages go out through
+ * hal_write_voltages(); the replay stream of PIL (app/replay_format.h) goes through the byte
+ * streams hal_stream_*() (semihosting files on QEMU, files/stdin/stdout on POSIX).
+ * hal_log() is human-readable text (UART0 on mps2, semihosting on microbit, stderr on POSIX);
+ * it is never called from the control path.
+ */
+#ifndef CRANE_SERVO_FW_HAL_H
+#define CRANE_SERVO_FW_HAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Board bring-up (clocks, UART, the safe state: 0 V and no fault flag). argv is the host
+ * command line on POSIX, NULL on bare metal (semihosting supplies it there). */
+void hal_init(int argc, char** argv);
+
+/* Name of the board ("mps2-an386", "posix", ...). */
+const char* hal_board_name(void);
+
+/* Ts tick: period in microseconds, 0 = free-running (hal_wait_tick returns at once). */
+void hal_tick_start(uint32_t period_us);
+/* Blocks until the next tick; returns the number of ticks missed since the last call
+ * (0 when on time): an overrun is the caller's to handle. */
+uint32_t hal_wait_tick(void);
+
+/* Free-running cycle counter and its frequency. */
+uint32_t hal_cycle_counter(void);
+uint32_t hal_cycle_hz(void);
+
+/* Encoder counts of travel, rope, swing (4096 counts/rev). Returns 0 on success. */
+int hal_read_encoders(int32_t counts[3]);
+/* Drive the amplifiers: travel and hoist voltage [V]. */
+void hal_write_voltages(const float u[2]);
+/* Fault indication (fault line / LED): 0 clears; non-zero are CS_FAULT_* bits. */
+void hal_set_fault(uint32_t faults);
+
+/* Byte streams for replay/PIL. hal_stream_open() opens the input (measurements) and the
+ * output (voltages); names are the defaults, overridden by the platform's command line
+ * (argv[1], argv[2] on POSIX and through semihosting). Returns 0 on success, -1 when there
+ * is no replay input (live mode), -2 on an I/O error. */
+int hal_stream_open(const char* default_in, const char* default_out);
+/* Reads up to n bytes; returns the number read (0 at end of stream). */
+uint32_t hal_stream_read(void* buf, uint32_t n);
+/* Writes n bytes; returns 0 on success. */
+int hal_stream_write(const void* buf, uint32_t n);
+void hal_stream_close(void);
+
+/* Text for humans; never in the control path. */
+void hal_log(const char* text);
+
+/* Ends the program with a status (QEMU exits with it; on hardware: safe state, halt). */
+void hal_exit(int status) __attribute__((noreturn));
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,254 @@
+// Controller configuration (mirrors cs_config_d of crane_servo.h) and its validation: every
+// rule of docs/algorithm.md "Configuration". A configuration that passes validate() cannot
+// make the step produce a non-finite value from finite measurements.
+#ifndef CRANE_SERVO_CONFIG_HPP
+#define CRANE_SERVO_CONFIG_HPP
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "crane_servo/scalar_traits.hpp"
+
+namespace crane_servo {
+
+template <typename S>
+struct AxisConfig {
+    S a{};          // exp(-B Ts / J)                      (eq 9-12)
+    S b{};          // K (1 - a) / B       [m/s per V]
+    S bd{};         // (1 - a) / B         [m/s per unit force]
+    S k_pos{};      // state feedback      (eq 13)
+    S k_vel{};
+    S l_pos{};      // predictor observer  (eq 16)
+    S l_vel{};
+    S c{};          // r_g * R_p, scales crane forces into eqs 7-8
+    S alpha1{};     // Coulomb friction    (eq 17)
+    S alpha2{};
+    S u_max{};      // voltage limit [V]
+    S accel_max{};  // trajectory limits
+    S speed_max{};
+};
+
+template <typename S>
+struct Config {
+    S ts{};
+    S mass{};
+    S gravity{};
+    S k_theta{};
+    S rope_min{};
+    S rope_max{};
+    S swing_limit{};
+    std::uint32_t n_final{};       // t_f in samples
+    std::uint32_t n_correction{};  // t_p in samples, even
+    bool enforce_passivity{true};  // theorem condition iv
+    AxisConfig<S> travel{};
+    AxisConfig<S> hoist{};
+};
+
+// Per-axis rules, in the order they are checked. The travel and hoist blocks of ConfigStatus
+// list them in this same order (see axis_status()).
+enum class AxisRule : std::uint8_t {
+    kModelA,
+    kModelB,
+    kModelBd,
+    kFriction,
+    kVoltageLimit,
+    kAccelLimit,
+    kSpeedLimit,
+    kClosedLoop,
+    kObserver,
+};
+
+enum class ConfigStatus : std::uint8_t {
+    kOk,
+    kNonFinite,
+    kSampleTime,
+    kMass,
+    kGravity,
+    kSwingGain,
+    kRopeMin,
+    kRopeRange,
+    kSwingLimit,
+    kFinalSamples,
+    kCorrectionSamples,
+    kPassivity,
+    kTravelModelA,
+    kTravelModelB,
+    kTravelModelBd,
+    kTravelFriction,
+    kTravelVoltageLimit,
+    kTravelAccelLimit,
+    kTravelSpeedLimit,
+    kTravelClosedLoop,
+    kTravelObserver,
+    kHoistModelA,
+    kHoistModelB,
+    kHoistModelBd,
+    kHoistFriction,
+    kHoistVoltageLimit,
+    kHoistAccelLimit,
+    kHoistSpeedLimit,
+    kHoistClosedLoop,
+    kHoistObserver,
+};
+
+constexpr ConfigStatus axis_status(ConfigStatus first, AxisRule rule)
+{
+    return static_cast<ConfigStatus>(static_cast<int>(first) + static_cast<int>(rule));
+}
+static_assert(axis_status(ConfigStatus::kTravelModelA, AxisRule::kObserver) ==
+                  ConfigStatus::kTravelObserver &&
+                  axis_status(ConfigStatus::kHoistModelA, AxisRule::kObserver) ==
+                      ConfigStatus::kHoistObserver,
+              "ConfigStatus axis blocks must follow AxisRule order");
+
+constexpr const char* message(ConfigStatus status)
+{
+    switch (status) {
+    case ConfigStatus::kOk: return "";
+    case ConfigStatus::kNonFinite: return "every configuration value must be finite";
+    case ConfigStatus::kSampleTime: return "ts must be > 0";
+    case ConfigStatus::kMass: return "mass must be > 0";
+    case ConfigStatus::kGravity: return "gravity must be > 0";
+    case ConfigStatus::kSwingGain: return "k_theta must be >= 0";
+    case ConfigStatus::kRopeMin: return "rope_min must be > 0";
+    case ConfigStatus::kRopeRange: return "rope_max must be > rope_min";
+    case ConfigStatus::kSwingLimit: return "swing_limit must satisfy 0 < swing_limit <= pi/2";
+    case ConfigStatus::kFinalSamples: return "n_final must satisfy 1 <= n_final < 2^31";
+    case ConfigStatus::kCorrectionSamples:
+        return "n_correction must be even, >= 2, and n_final + n_correction < 2^31";
+    case ConfigStatus::kPassivity:
+        return "k_theta must be >= 1.5 * hoist.speed_max (theorem iv; enforce_passivity is set)";
+    case ConfigStatus::kTravelModelA: return "travel.a must satisfy 0 < a < 1";
+    case ConfigStatus::kTravelModelB: return "travel.b must be > 0";
+    case ConfigStatus::kTravelModelBd: return "travel.bd must be > 0";
+    case ConfigStatus::kTravelFriction: return "travel.alpha1 and travel.alpha2 must be >= 0";
+    case ConfigStatus::kTravelVoltageLimit: return "travel.u_max must be > 0";
+    case ConfigStatus::kTravelAccelLimit: return "travel.accel_max must be > 0";
+    case ConfigStatus::kTravelSpeedLimit: return "travel.speed_max must be > 0";
+    case ConfigStatus::kTravelClosedLoop:
+        return "travel: eigenvalues of A - B K must be strictly inside the unit circle";
+    case ConfigStatus::kTravelObserver:
+        return "travel: eigenvalues of A - L C must be strictly inside the unit circle";
+    case ConfigStatus::kHoistModelA: return "hoist.a must satisfy 0 < a < 1";
+    case ConfigStatus::kHoistModelB: return "hoist.b must be > 0";
+    case ConfigStatus::kHoistModelBd: return "hoist.bd must be > 0";
+    case ConfigStatus::kHoistFriction: return "hoist.alpha1 and hoist.alpha2 must be >= 0";
+    case ConfigStatus::kHoistVoltageLimit: return "hoist.u_max must be > 0";
+    case ConfigStatus::kHoistAccelLimit: return "hoist.accel_max must be > 0";
+    case ConfigStatus::kHoistSpeedLimit: return "hoist.speed_max must be > 0";
+    case ConfigStatus::kHoistClosedLoop:
+        return "hoist: eigenvalues of A - B K must be strictly inside the unit circle";
+    case ConfigStatus::kHoistObserver:
+        return "hoist: eigenvalues of A - L C must be strictly inside the unit circle";
+    }
+    return "unknown configuration status";
+}
+
+// Jury test for z^2 + a1 z + a0: both roots strictly inside the unit circle iff
+// |a0| < 1 and |a1| < 1 + a0. For a 2x2 matrix M, a1 = -trace(M), a0 = det(M).
+template <typename S>
+bool is_schur_stable(const Eigen::Matrix<S, 2, 2>& m)
+{
+    const S a1 = -m.trace();
+    const S a0 = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);  // det, without pulling in Eigen/LU
+    const S one = lit<S>(1.0);
+    return ScalarTraits<S>::abs(a0) < one && ScalarTraits<S>::abs(a1) < one + a0;
+}
+
+// Closed loop A - B K of one axis, A = [[1, Ts], [0, a]], B = [0, b]^T (eq 13, theorem ii).
+template <typename S>
+Eigen::Matrix<S, 2, 2> closed_loop_matrix(const AxisConfig<S>& axis, S ts)
+{
+    Eigen::Matrix<S, 2, 2> m;
+    m << lit<S>(1.0), ts, -axis.b * axis.k_pos, axis.a - axis.b * axis.k_vel;
+    return m;
+}
+
+// Estimation error dynamics A - L C of one axis, C = [1, 0] (eq 32, theorem ii).
+template <typename S>
+Eigen::Matrix<S, 2, 2> observer_error_matrix(const AxisConfig<S>& axis, S ts)
+{
+    Eigen::Matrix<S, 2, 2> m;
+    m << lit<S>(1.0) - axis.l_pos, ts, -axis.l_vel, axis.a;
+    return m;
+}
+
+namespace detail {
+
+template <typename S>
+bool axis_is_finite(const AxisConfig<S>& axis)
+{
+    const S values[] = {axis.a,      axis.b,      axis.bd,     axis.k_pos, axis.k_vel,
+                        axis.l_pos,  axis.l_vel,  axis.c,      axis.alpha1, axis.alpha2,
+                        axis.u_max,  axis.accel_max, axis.speed_max};
+    for (const S& v : values) {
+        if (!ScalarTraits<S>::isfinite(v)) {
+            return false;
+        }
+    }
+    return true;
+}
+
+template <typename S>
+ConfigStatus validate_axis(const AxisConfig<S>& axis, S ts, ConfigStatus first)
+{
+    const S zero = lit<S>(0.0);
+    const auto fail = [first](AxisRule rule) { return axis_status(first, rule); };
+    if (!(axis.a > zero && axis.a < lit<S>(1.0))) return fail(AxisRule::kModelA);
+    if (!(axis.b > zero)) return fail(AxisRule::kModelB);
+    if (!(axis.bd > zero)) return fail(AxisRule::kModelBd);
+    if (!(axis.alpha1 >= zero && axis.alpha2 >= zero)) return fail(AxisRule::kFriction);
+    if (!(axis.u_max > zero)) return fail(AxisRule::kVoltageLimit);
+    if (!(axis.accel_max > zero)) return fail(AxisRule::kAccelLimit);
+    if (!(axis.speed_max > zero)) return fail(AxisRule::kSpeedLimit);
+    if (!is_schur_stable(closed_loop_matrix(axis, ts))) return fail(AxisRule::kClosedLoop);
+    if (!is_schur_stable(observer_error_matrix(axis, ts))) return fail(AxisRule::kObserver);
+    return ConfigStatus::kOk;
+}
+
+}  // namespace detail
+
+// Every rule of docs/algorithm.md "Configuration"; the first broken rule is reported.
+template <typename S>
+ConfigStatus validate(const Config<S>& c)
+{
+    using T = ScalarTraits<S>;
+    const S scalars[] = {c.ts, c.mass, c.gravity, c.k_theta, c.rope_min, c.rope_max,
+                         c.swing_limit};
+    for (const S& v : scalars) {
+        if (!T::isfinite(v)) return ConfigStatus::kNonFinite;
+    }
+    if (!detail::axis_is_finite(c.travel) || !detail::axis_is_finite(c.hoist)) {
+        return ConfigStatus::kNonFinite;
+    }
+
+    const S zero = lit<S>(0.0);
+    if (!(c.ts > zero)) return ConfigStatus::kSampleTime;
+    if (!(c.mass > zero)) return ConfigStatus::kMass;
+    if (!(c.gravity > zero)) return ConfigStatus::kGravity;
+    if (!(c.k_theta >= zero)) return ConfigStatus::kSwingGain;
+    if (!(c.rope_min > zero)) return ConfigStatus::kRopeMin;
+    if (!(c.rope_max > c.rope_min)) return ConfigStatus::kRopeRange;
+    if (!(c.swing_limit > zero && c.swing_limit <= lit<S>(1.5707963267948966))) {
+        return ConfigStatus::kSwingLimit;
+    }
+    // The bound keeps every sample index of a move representable (and signed-safe).
+    constexpr std::uint32_t kMaxMoveSamples = 0x7FFFFFFFU;
+    if (c.n_final < 1U || c.n_final >= kMaxMoveSamples) return ConfigStatus::kFinalSamples;
+    if (c.n_correction < 2U || c.n_correction % 2U != 0U ||
+        c.n_correction > kMaxMoveSamples - c.n_final) {
+        return ConfigStatus::kCorrectionSamples;
+    }
+    if (c.enforce_passivity && !(c.k_theta >= lit<S>(1.5) * c.hoist.speed_max)) {
+        return ConfigStatus::kPassivity;
+    }
+
+    const ConfigStatus travel = detail::validate_axis(c.travel, c.ts, ConfigStatus::kTravelModelA);
+    if (travel != ConfigStatus::kOk) return travel;
+    return detail::validate_axis(c.hoist, c.ts, ConfigStatus::kHoistModelA);
+}
+
+}  // namespace crane_servo
+
+#endif  // CRANE_SERVO_CONFIG_HPP

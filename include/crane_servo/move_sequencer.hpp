@@ -1,0 +1,147 @@
+// One move (a trip of DESIGN.md section 2): the LSPB trajectories of both axes over the motion
+// phase j = 0 .. n_final - 1, then the t_p correction phase of n_correction samples
+// (Steps 1-4 of Section IV-A), then idle. Sample-indexed: it knows nothing of time.
+#ifndef CRANE_SERVO_MOVE_SEQUENCER_HPP
+#define CRANE_SERVO_MOVE_SEQUENCER_HPP
+
+#include <cstdint>
+
+#include "crane_servo/axes.hpp"
+#include "crane_servo/lspb.hpp"
+#include "crane_servo/scalar_traits.hpp"
+#include "crane_servo/status.hpp"
+
+namespace crane_servo {
+
+enum class HoistZone : std::uint8_t {
+    kAccelerating = 0,  // hoist profile at the start of the move
+    kDecelerating = 1,  // hoist profile ending at t_f
+};
+
+enum class Phase : std::uint8_t {
+    kIdle = 0,        // holding the last reference
+    kMotion = 1,      // t < t_f: trajectories and swing damping
+    kCorrection = 2,  // t_f <= t < t_f + t_p
+};
+
+template <typename S>
+class MoveSequencer {
+public:
+    struct Limits {
+        Axes<S> accel_max{Axes<S>::Zero()};
+        Axes<S> speed_max{Axes<S>::Zero()};
+        S rope_min{};
+        S rope_max{};
+        S ts{};
+        std::uint32_t n_final{};
+        std::uint32_t n_correction{};
+    };
+
+    void configure(const Limits& limits)
+    {
+        limits_ = limits;
+        half_correction_time_ = ScalarTraits<S>::from_count(limits.n_correction / 2U) * limits.ts;
+        reset();
+    }
+
+    void reset()
+    {
+        active_ = false;
+        j_ = 0U;
+    }
+
+    // Plans both axes from the reference position `from` to `target`; the state is unchanged
+    // unless the move is accepted.
+    Status start(const Axes<S>& from, const Axes<S>& target, HoistZone zone)
+    {
+        using T = ScalarTraits<S>;
+        if (active_) return Status::kBusy;
+        if (!T::isfinite(target(kTravel)) || !T::isfinite(target(kHoist))) {
+            return Status::kTargetNonFinite;
+        }
+        if (!(target(kHoist) >= limits_.rope_min && target(kHoist) <= limits_.rope_max)) {
+            return Status::kRopeTarget;
+        }
+        Lspb<S> travel;
+        Lspb<S> hoist;
+        const Axes<S> distance = target - from;
+        if (!plan(travel, distance, kTravel) || !plan(hoist, distance, kHoist)) {
+            return Status::kProfileTooLong;
+        }
+        if (zone == HoistZone::kDecelerating) {
+            hoist.set_start(limits_.n_final - hoist.duration());
+        }
+        travel_ = travel;
+        hoist_ = hoist;
+        travel_target_ = target(kTravel);
+        active_ = true;
+        j_ = 0U;
+        return Status::kOk;
+    }
+
+    bool active() const { return active_; }
+    std::uint32_t sample() const { return j_; }
+
+    Phase phase() const
+    {
+        if (!active_) return Phase::kIdle;
+        return j_ < limits_.n_final ? Phase::kMotion : Phase::kCorrection;
+    }
+
+    // Trajectory accelerations a_r(j); 0 outside the profiles and when idle.
+    Axes<S> acceleration() const
+    {
+        Axes<S> a_r = Axes<S>::Zero();
+        if (active_) {
+            a_r(kTravel) = travel_.acceleration(j_);
+            a_r(kHoist) = hoist_.acceleration(j_);
+        }
+        return a_r;
+    }
+
+    // Steps 1-3 applied to the reference-model state before the step uses it: at t_f the
+    // travel velocity becomes the one that reaches the target in t_p/2 (which removes the drift
+    // swing damping put into the reference), at t_f + t_p/2 it becomes 0.
+    AxesState<S> correct(const AxesState<S>& reference) const
+    {
+        AxesState<S> corrected = reference;
+        if (!active_) return corrected;
+        if (j_ == limits_.n_final) {
+            corrected.velocity(kTravel) =
+                (travel_target_ - reference.position(kTravel)) / half_correction_time_;
+        } else if (j_ == limits_.n_final + limits_.n_correction / 2U) {
+            corrected.velocity(kTravel) = lit<S>(0.0);
+        }
+        return corrected;
+    }
+
+    // Ends the sample; the move is done after n_final + n_correction samples (Step 4).
+    void advance()
+    {
+        if (!active_) return;
+        ++j_;
+        if (j_ == limits_.n_final + limits_.n_correction) active_ = false;
+    }
+
+    const Lspb<S>& travel_profile() const { return travel_; }
+    const Lspb<S>& hoist_profile() const { return hoist_; }
+
+private:
+    bool plan(Lspb<S>& profile, const Axes<S>& distance, int axis) const
+    {
+        return profile.plan(distance(axis), limits_.accel_max(axis), limits_.speed_max(axis),
+                            limits_.ts, limits_.n_final);
+    }
+
+    Limits limits_{};
+    S half_correction_time_{};
+    Lspb<S> travel_{};
+    Lspb<S> hoist_{};
+    S travel_target_{};
+    std::uint32_t j_{0U};
+    bool active_{false};
+};
+
+}  // namespace crane_servo
+
+#endif  // CRANE_SERVO_MOVE_SEQUENCER_HPP

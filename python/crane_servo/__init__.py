@@ -1,0 +1,19 @@
+"""crane_servo: discrete-time servo control of overhead cranes.
+
+Design the gains (:mod:`crane_servo.design`), run the controller in C++ through the C ABI
+(:mod:`crane_servo.binding`) or as its Python twin (:mod:`crane_servo.reference`), simulate
+the nonlinear crane (:mod:`crane_servo.plant`) and reproduce the paper's experiment
+(:mod:`crane_servo.experiment`).
+"""
+
+from .config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
+from .errors import (ConfigError, ControllerFault, CraneServoError, DesignError, LibraryError,
+                     TransportError)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AxisConfig", "ControllerConfig", "Fault", "Flag", "HoistZone", "Phase", "Status",
+    "ConfigError", "ControllerFault", "CraneServoError", "DesignError", "LibraryError",
+    "TransportError", "__version__",
+]

@@ -1,0 +1,82 @@
+"""Benchmarks that print their figures (``crane-servo bench``); no timed assertions anywhere.
+
+Figures: the C++ step in ns (double, float; ``cs_step_many`` over a recorded stream, so the
+binding's cost is amortised away), one binding call (``cs_step`` through cffi), the Python
+twin step in µs, their ratio, and the real-time factor of the full paper experiment (two
+runs of four trips) with each plant integrator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Callable, Sequence
+
+from .design import Gains, design
+from .experiment import paper_experiment
+from .parity import MeasurementStream, record_stream, replay
+from .plant import PlantOptions
+
+__all__ = ["run_benchmarks", "best_of"]
+
+
+def best_of(fn: Callable[[], object], repeat: int) -> float:
+    """Return the shortest wall time of ``repeat`` calls of ``fn`` [s]."""
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _binding_call_ns(gains: Gains, stream: MeasurementStream, repeat: int) -> float:
+    from .binding import LibraryController
+
+    ctl = LibraryController(gains.config)
+    trip = stream.trips[0]
+    lib_step, handle, u = ctl._fn["step"], ctl._handle, ctl._u  # the bare cffi call
+    rows = [tuple(map(float, r)) for r in stream.y[:1000]]
+
+    def calls() -> None:
+        for y in rows:
+            lib_step(handle, y[0], y[1], y[2], u)
+
+    ctl.reset(stream.x0, stream.l0)
+    ctl.start_move(trip.x_target, trip.l_target, trip.zone)
+    return best_of(calls, repeat) / len(rows) * 1e9
+
+
+def run_benchmarks(quick: bool = False) -> Sequence[str]:
+    """Run every benchmark and return the report lines."""
+    repeat = 3 if quick else 7
+    gains = design()
+    stream = record_stream(gains, backend="library")
+    n = stream.y.shape[0]
+    lines = [f"benchmarks ({n} controller steps per stream, best of {repeat})"]
+
+    step_ns = {}
+    for scalar in ("double", "float"):
+        step_ns[scalar] = best_of(lambda s=scalar: replay(gains.config, stream, "library", s),
+                                  repeat) / n * 1e9
+        lines.append(f"  C++ step, {scalar:<6} (cs_step_many):   {step_ns[scalar]:9.1f} ns")
+    call_ns = _binding_call_ns(gains, stream, repeat)
+    lines.append(f"  one binding call (cffi cs_step_d):   {call_ns:9.1f} ns")
+    twin_us = best_of(lambda: replay(gains.config, stream, "python"), max(1, repeat // 3)) / n * 1e6
+    lines.append(f"  Python twin step:                    {twin_us:9.2f} us")
+    lines.append(f"  twin / C++ double step:              {twin_us * 1e3 / step_ns['double']:9.0f} x")
+
+    simulated = 2 * n * gains.ts
+    for integrator in ("rk4", "solve_ivp"):
+        if quick and integrator == "solve_ivp":
+            continue
+        options = dataclasses.replace(PlantOptions(), integrator=integrator)
+        wall = best_of(lambda o=options: paper_experiment(gains, plant_options=o), 1)
+        lines.append(f"  paper experiment, {integrator:<9} plant: {wall:7.2f} s wall for "
+                     f"{simulated:.0f} s simulated = {simulated / wall:6.1f}x real time")
+    return lines
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for line in run_benchmarks():
+        print(line)

@@ -1,0 +1,204 @@
+"""The controller configuration: the data the C ABI's ``cs_config_d`` holds, in Python.
+
+Field names and order are those of ``include/crane_servo/crane_servo.h``; the binding, the
+Python twin and the code generator all consume this one type. It is produced by
+:func:`crane_servo.design.design` and normally not written by hand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from .errors import ConfigError
+
+__all__ = ["AxisConfig", "ControllerConfig", "HoistZone", "Phase", "Status", "Fault", "Flag"]
+
+
+class Status(enum.IntEnum):
+    """``cs_status`` codes of the C ABI."""
+
+    OK = 0
+    ERR_NULL = 1
+    ERR_STORAGE = 2
+    ERR_CONFIG = 3
+    ERR_NOT_READY = 4
+    ERR_BUSY = 5
+    ERR_MOVE = 6
+    FAULT = 7
+
+
+class Fault(enum.IntFlag):
+    """Bits of the ``faults`` signal."""
+
+    NONFINITE = 1
+    ROPE_LENGTH = 2
+    SWING_ANGLE = 4
+    LATCHED = 8
+
+
+class Flag(enum.IntFlag):
+    """Bits of the ``flags`` signal."""
+
+    SAT_X = 1
+    SAT_L = 2
+    MOVING = 4
+    SWING_DAMPING = 8
+    CORRECTION = 16
+
+
+class HoistZone(enum.IntEnum):
+    """Where the hoist profile sits in a move (DESIGN.md section 2)."""
+
+    ACCELERATING = 0
+    DECELERATING = 1
+
+
+class Phase(enum.IntEnum):
+    """Phase of the controller in a step."""
+
+    IDLE = 0
+    MOTION = 1
+    CORRECTION = 2
+
+
+@dataclass(frozen=True)
+class AxisConfig:
+    """One axis of the controller (travel or hoist), units in the crane's coordinates.
+
+    Attributes
+    ----------
+    a, b, bd : float
+        ZOH velocity model ``v(k+1) = a v(k) + b u(k) - bd f_d(k)`` (b in m/s per V).
+    k_pos, k_vel : float
+        State-feedback gain ``K_i`` [V/m, V/(m/s)].
+    l_pos, l_vel : float
+        Predictor observer gain ``L_i`` [-, 1/s].
+    c : float
+        ``r_g * R_p``: scales crane forces into eqs (7)-(8) [m].
+    alpha1, alpha2 : float
+        Coulomb friction for positive / negative motion.
+    u_max : float
+        Voltage limit [V].
+    accel_max, speed_max : float
+        Trajectory limits [m/s^2], [m/s].
+    """
+
+    a: float
+    b: float
+    bd: float
+    k_pos: float
+    k_vel: float
+    l_pos: float
+    l_vel: float
+    c: float
+    alpha1: float
+    alpha2: float
+    u_max: float
+    accel_max: float
+    speed_max: float
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Whole-controller configuration, field for field the C struct ``cs_config_d``.
+
+    Attributes
+    ----------
+    ts : float
+        Sample time [s].
+    mass, gravity : float
+        Load mass [kg] and gravitational acceleration [m/s^2].
+    k_theta : float
+        Swing-damping gain [m/s].
+    rope_min, rope_max : float
+        Valid rope-length range [m].
+    swing_limit : float
+        Fault threshold on ``|theta|`` [rad], at most pi/2.
+    n_final, n_correction : int
+        t_f and t_p in samples.
+    enforce_passivity : bool
+        Refuse ``k_theta < 1.5 * hoist.speed_max``.
+    travel, hoist : AxisConfig
+        The two axes.
+    """
+
+    ts: float
+    mass: float
+    gravity: float
+    k_theta: float
+    rope_min: float
+    rope_max: float
+    swing_limit: float
+    n_final: int
+    n_correction: int
+    enforce_passivity: bool
+    travel: AxisConfig
+    hoist: AxisConfig = field()
+
+    def axes(self) -> tuple[AxisConfig, AxisConfig]:
+        """Return ``(travel, hoist)``."""
+        return (self.travel, self.hoist)
+
+    def replace(self, **changes: Any) -> "ControllerConfig":
+        """Return a copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the configuration as nested plain data (C field names)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "ControllerConfig":
+        """Build a configuration from :meth:`to_dict` output.
+
+        Raises
+        ------
+        ConfigError
+            If a field is missing, unknown or not a number.
+        """
+        try:
+            axes = {name: AxisConfig(**{k: float(v) for k, v in data[name].items()})
+                    for name in ("travel", "hoist")}
+            scalars = {k: v for k, v in data.items() if k not in axes}
+            return cls(
+                ts=float(scalars.pop("ts")),
+                mass=float(scalars.pop("mass")),
+                gravity=float(scalars.pop("gravity")),
+                k_theta=float(scalars.pop("k_theta")),
+                rope_min=float(scalars.pop("rope_min")),
+                rope_max=float(scalars.pop("rope_max")),
+                swing_limit=float(scalars.pop("swing_limit")),
+                n_final=int(scalars.pop("n_final")),
+                n_correction=int(scalars.pop("n_correction")),
+                enforce_passivity=bool(scalars.pop("enforce_passivity")),
+                **axes,  # type: ignore[arg-type]
+                **scalars,
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f"invalid controller configuration: {exc}") from exc
+
+    def to_json(self) -> str:
+        """Return the configuration as a JSON text."""
+        return json.dumps(self.to_dict(), indent=2)
+
+    @property
+    def t_final(self) -> float:
+        """t_f in seconds."""
+        return self.n_final * self.ts
+
+    @property
+    def t_correction(self) -> float:
+        """t_p in seconds."""
+        return self.n_correction * self.ts
+
+    def is_finite(self) -> bool:
+        """Return whether every number in the configuration is finite."""
+        values = [v for k, v in self.to_dict().items() if not isinstance(v, dict)]
+        for axis in self.axes():
+            values.extend(dataclasses.asdict(axis).values())
+        return all(math.isfinite(float(v)) for v in values)

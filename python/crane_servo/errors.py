@@ -1,0 +1,60 @@
+"""Exception types of crane_servo.
+
+Every error the package raises on purpose derives from :class:`CraneServoError`, so a caller can
+catch the package's own failures without catching programming errors.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "CraneServoError",
+    "ConfigError",
+    "DesignError",
+    "LibraryError",
+    "ControllerFault",
+    "TransportError",
+]
+
+
+class CraneServoError(Exception):
+    """Base class of every error raised by crane_servo."""
+
+
+class ConfigError(CraneServoError, ValueError):
+    """A parameter set or controller configuration is invalid."""
+
+
+class DesignError(CraneServoError):
+    """A gain design does not meet its own checks (poles, observer speed, k_theta)."""
+
+
+class LibraryError(CraneServoError):
+    """The C library returned an error status.
+
+    Parameters
+    ----------
+    status : int
+        The ``cs_status`` code.
+    name : str
+        The status name, e.g. ``"CS_ERR_CONFIG"``.
+    message : str
+        The library's last-error text.
+    """
+
+    def __init__(self, status: int, name: str, message: str) -> None:
+        super().__init__(f"{name} ({status}): {message}")
+        self.status = status
+        self.name = name
+        self.message = message
+
+
+class ControllerFault(CraneServoError):
+    """The controller entered its safe state (0 V, fault flags set)."""
+
+    def __init__(self, faults: int, message: str) -> None:
+        super().__init__(message)
+        self.faults = faults
+
+
+class TransportError(CraneServoError):
+    """A hardware-in-the-loop transport failed (link down, bad frame, timeout)."""

@@ -1,0 +1,721 @@
+"""Pure-Python twin of the crane_servo controller.
+
+This module restates ``docs/algorithm.md`` (the step, sample by sample) in plain Python so that
+the C++ library can be cross-checked against it. It follows the contract's order of operations
+and formulas literally; it is written from the paper (eqs 13-20, Steps 1-4 of Section IV-A) and
+that contract, not from the C++ code.
+
+The controller is made of the five parts of the paper's Fig. 2, one small method each:
+
+* reference model (eqs 14-15): :meth:`ReferenceController._reference_model_update`;
+* observer (eq 16): :meth:`ReferenceController._observer_update`;
+* computed disturbance (eqs 4, 5, 17): :meth:`ReferenceController._computed_disturbance`;
+* feedforward (eqs 18-20): :meth:`ReferenceController._feedforward`;
+* state feedback (eq 13): :meth:`ReferenceController._feedback`;
+* swing damping (theorem condition iv): :meth:`ReferenceController._command_accelerations`;
+
+plus the trajectory and move sequencing (:func:`plan_lspb`, :meth:`ReferenceController.start_move`,
+:meth:`ReferenceController._correction`).
+
+Like the C ABI, a measurement fault is a *state*, not an exception: :meth:`ReferenceController.step`
+then commands 0 V and reports the fault bits in its signals until :meth:`ReferenceController.reset`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
+from .errors import ConfigError, CraneServoError
+
+__all__ = [
+    "LspbPlan",
+    "plan_lspb",
+    "ceil_tol",
+    "validate_config",
+    "ReferenceController",
+    "SIGNAL_NAMES",
+]
+
+#: Relative tolerance of the ``ceil`` used by the trajectory planner (docs/algorithm.md).
+CEIL_RTOL = 1e-9
+
+#: Keys of the signals dict returned by :meth:`ReferenceController.step`, in trace order.
+SIGNAL_NAMES: tuple[str, ...] = (
+    "sample", "phase", "faults", "flags",
+    "y_x", "y_l", "y_theta", "dtheta",
+    "a_xr", "a_lr", "u_cx", "u_cl",
+    "x_rm", "v_xrm", "l_rm", "v_lrm",
+    "xhat_x", "xhat_vx", "xhat_l", "xhat_vl",
+    "fd_hat_x", "fd_hat_l",
+    "u_ff_x", "u_ff_l", "u_fb_x", "u_fb_l",
+    "u_raw_x", "u_raw_l", "u_x", "u_l",
+)
+
+_INT_SIGNALS = ("sample", "phase", "faults", "flags")
+
+
+# --------------------------------------------------------------------------------------------
+# Trajectory planning
+# --------------------------------------------------------------------------------------------
+
+def ceil_tol(value: float, rtol: float = CEIL_RTOL) -> int:
+    """Return ``ceil(value)``, taking a value within ``rtol`` (relative) of an integer as it.
+
+    Parameters
+    ----------
+    value : float
+        A finite, non-negative number.
+    rtol : float, optional
+        Relative tolerance (default 1e-9), so that ``0.09 / (0.0225 * 0.01)`` gives 400.
+
+    Returns
+    -------
+    int
+        The smallest integer ``n`` with ``n >= value * (1 - rtol)``, in effect.
+    """
+    nearest = round(value)
+    if abs(value - nearest) <= rtol * abs(value):
+        return int(nearest)
+    return int(math.ceil(value))
+
+
+@dataclass(frozen=True)
+class LspbPlan:
+    """A sample-exact linear-segment-with-parabolic-blends profile.
+
+    The acceleration is ``+accel`` for ``n_blend`` samples, 0 for ``n_cruise`` samples, then
+    ``-accel`` for ``n_blend`` samples, and 0 after. Its forward-Euler double integration
+    (eq 14) covers the planned distance exactly and ends at zero velocity.
+
+    Attributes
+    ----------
+    n_blend : int
+        Blend samples ``N_b`` (at least 1).
+    n_cruise : int
+        Cruise samples ``N_c``.
+    accel : float
+        Signed blend acceleration ``a = D / (N_b (N_b + N_c) Ts^2)`` [m/s^2].
+    """
+
+    n_blend: int
+    n_cruise: int
+    accel: float
+
+    @property
+    def n_total(self) -> int:
+        """Samples the profile lasts, ``2 N_b + N_c``."""
+        return 2 * self.n_blend + self.n_cruise
+
+    def acceleration(self, j: int) -> float:
+        """Return the reference acceleration ``a_r(j)`` at sample ``j`` of the profile.
+
+        Parameters
+        ----------
+        j : int
+            Sample index counted from the start of the profile (negative: before it).
+
+        Returns
+        -------
+        float
+            ``+accel`` on ``[0, N_b)``, ``-accel`` on ``[N_b + N_c, 2 N_b + N_c)``, else 0.
+        """
+        if 0 <= j < self.n_blend:
+            return self.accel
+        decel_start = self.n_blend + self.n_cruise
+        if decel_start <= j < decel_start + self.n_blend:
+            return -self.accel
+        return 0.0
+
+
+def plan_lspb(distance: float, accel_max: float, speed_max: float, ts: float) -> LspbPlan:
+    """Plan a sample-exact LSPB profile over ``distance`` (docs/algorithm.md "A move").
+
+    Parameters
+    ----------
+    distance : float
+        Signed distance ``D = target - p0`` [m].
+    accel_max, speed_max : float
+        Trajectory limits [m/s^2], [m/s], both > 0.
+    ts : float
+        Sample time [s], > 0.
+
+    Returns
+    -------
+    LspbPlan
+        ``N_b = ceil(v_m / (a_m Ts))``, ``N_c = max(ceil(|D| / (v_m Ts)) - N_b, 0)``; when
+        ``N_c == 0`` the triangular profile ``N_b = max(ceil(sqrt(|D| / (a_m Ts^2))), 1)``;
+        ``a = D / (N_b (N_b + N_c) Ts^2)`` (``a = 0`` when ``D == 0``). ``ceil`` uses the
+        relative tolerance :data:`CEIL_RTOL`.
+
+    Raises
+    ------
+    ConfigError
+        If an argument is not finite or a limit / the sample time is not positive.
+
+    Examples
+    --------
+    >>> plan_lspb(0.45, 0.0225, 0.09, 0.01)   # Table III, travel
+    LspbPlan(n_blend=400, n_cruise=100, accel=0.0225)
+    """
+    for name, value in (("distance", distance), ("accel_max", accel_max),
+                        ("speed_max", speed_max), ("ts", ts)):
+        if not math.isfinite(value):
+            raise ConfigError(f"plan_lspb: {name} must be finite, got {value}")
+    if accel_max <= 0 or speed_max <= 0 or ts <= 0:
+        raise ConfigError("plan_lspb: accel_max, speed_max and ts must be > 0")
+    dist = abs(distance)
+    n_blend = max(ceil_tol(speed_max / (accel_max * ts)), 1)
+    n_total = ceil_tol(dist / (speed_max * ts))
+    n_cruise = max(n_total - n_blend, 0)
+    if n_cruise == 0:
+        n_blend = max(ceil_tol(math.sqrt(dist / (accel_max * ts * ts))), 1)
+    if distance == 0.0:
+        accel = 0.0
+    else:
+        accel = distance / (n_blend * (n_blend + n_cruise) * ts * ts)
+    return LspbPlan(n_blend=int(n_blend), n_cruise=int(n_cruise), accel=float(accel))
+
+
+# --------------------------------------------------------------------------------------------
+# Configuration
+# --------------------------------------------------------------------------------------------
+
+def _closed_loop_matrices(axis: AxisConfig, ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(A - B K, A - L C)`` of one axis (eq 12)."""
+    A = np.array([[1.0, ts], [0.0, axis.a]], dtype=float)
+    B = np.array([[0.0], [axis.b]], dtype=float)
+    C = np.array([[1.0, 0.0]], dtype=float)
+    K = np.array([[axis.k_pos, axis.k_vel]], dtype=float)
+    L = np.array([[axis.l_pos], [axis.l_vel]], dtype=float)
+    return A - B @ K, A - L @ C
+
+
+def validate_config(config: ControllerConfig) -> None:
+    """Check a configuration against the rules of docs/algorithm.md "Configuration".
+
+    Parameters
+    ----------
+    config : ControllerConfig
+        The configuration to check.
+
+    Raises
+    ------
+    ConfigError
+        Naming the first rule that the configuration breaks.
+    """
+    if not isinstance(config, ControllerConfig):
+        raise ConfigError(f"expected a ControllerConfig, got {type(config).__name__}")
+
+    def finite(name: str, value: object) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            raise ConfigError(f"{name} must be a number, got {value!r}")
+        if not math.isfinite(float(value)):
+            raise ConfigError(f"{name} must be finite, got {value}")
+        return float(value)
+
+    ts = finite("ts", config.ts)
+    shared = {name: finite(name, getattr(config, name))
+              for name in ("mass", "gravity", "k_theta", "rope_min", "rope_max", "swing_limit")}
+    for axis_name, axis in (("travel", config.travel), ("hoist", config.hoist)):
+        if not isinstance(axis, AxisConfig):
+            raise ConfigError(f"{axis_name} must be an AxisConfig")
+        for field_name in AxisConfig.__dataclass_fields__:
+            finite(f"{axis_name}.{field_name}", getattr(axis, field_name))
+
+    if ts <= 0:
+        raise ConfigError(f"ts must be > 0, got {ts}")
+    if shared["mass"] <= 0:
+        raise ConfigError(f"mass must be > 0, got {shared['mass']}")
+    if shared["gravity"] <= 0:
+        raise ConfigError(f"gravity must be > 0, got {shared['gravity']}")
+    if shared["k_theta"] < 0:
+        raise ConfigError(f"k_theta must be >= 0, got {shared['k_theta']}")
+    if shared["rope_min"] <= 0:
+        raise ConfigError(f"rope_min must be > 0, got {shared['rope_min']}")
+    if not shared["rope_max"] > shared["rope_min"]:
+        raise ConfigError(f"rope_max must be > rope_min, got {shared['rope_max']} <= "
+                          f"{shared['rope_min']}")
+    if not 0 < shared["swing_limit"] <= math.pi / 2:
+        raise ConfigError(f"swing_limit must be in (0, pi/2], got {shared['swing_limit']}")
+    for name in ("n_final", "n_correction"):
+        value = getattr(config, name)
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise ConfigError(f"{name} must be an integer number of samples, got {value!r}")
+    if config.n_final < 1:
+        raise ConfigError(f"n_final must be >= 1, got {config.n_final}")
+    if config.n_correction < 2 or config.n_correction % 2 != 0:
+        raise ConfigError(f"n_correction must be >= 2 and even, got {config.n_correction}")
+    if config.enforce_passivity not in (0, 1) or not isinstance(
+            config.enforce_passivity, (bool, int, np.integer)):
+        raise ConfigError(f"enforce_passivity must be 0/1, got {config.enforce_passivity!r}")
+
+    for axis_name, axis in (("travel", config.travel), ("hoist", config.hoist)):
+        if not 0 < axis.a < 1:
+            raise ConfigError(f"{axis_name}.a must satisfy 0 < a < 1, got {axis.a}")
+        if axis.b <= 0:
+            raise ConfigError(f"{axis_name}.b must be > 0, got {axis.b}")
+        if axis.bd <= 0:
+            raise ConfigError(f"{axis_name}.bd must be > 0, got {axis.bd}")
+        if axis.alpha1 < 0 or axis.alpha2 < 0:
+            raise ConfigError(f"{axis_name}.alpha1/alpha2 must be >= 0, got "
+                              f"{axis.alpha1}, {axis.alpha2}")
+        if axis.u_max <= 0:
+            raise ConfigError(f"{axis_name}.u_max must be > 0, got {axis.u_max}")
+        if axis.accel_max <= 0:
+            raise ConfigError(f"{axis_name}.accel_max must be > 0, got {axis.accel_max}")
+        if axis.speed_max <= 0:
+            raise ConfigError(f"{axis_name}.speed_max must be > 0, got {axis.speed_max}")
+        a_bk, a_lc = _closed_loop_matrices(axis, ts)
+        radius = float(np.max(np.abs(np.linalg.eigvals(a_bk))))
+        if not radius < 1:
+            raise ConfigError(f"{axis_name}: eigenvalues of A - B K must lie strictly inside "
+                              f"the unit circle (spectral radius {radius:.6g})")
+        radius = float(np.max(np.abs(np.linalg.eigvals(a_lc))))
+        if not radius < 1:
+            raise ConfigError(f"{axis_name}: eigenvalues of A - L C must lie strictly inside "
+                              f"the unit circle (spectral radius {radius:.6g})")
+
+    if config.enforce_passivity and not shared["k_theta"] >= 1.5 * config.hoist.speed_max:
+        raise ConfigError(
+            f"passivity (theorem iv): k_theta must be >= 1.5 * hoist.speed_max = "
+            f"{1.5 * config.hoist.speed_max:.6g}, got {shared['k_theta']}")
+
+
+# --------------------------------------------------------------------------------------------
+# The controller
+# --------------------------------------------------------------------------------------------
+
+#: Reference speeds at or below this count as rest in the friction model [m/s]. Rounding
+#: leaves ~1e-17 m/s where exact arithmetic gives 0 (docs/algorithm.md, step 4).
+FRICTION_DEADBAND = 1e-6
+
+
+class _Axis:
+    """Per-axis constants and state, as plain floats (fast inside :meth:`step`)."""
+
+    __slots__ = ("ts", "a", "b", "bd", "k_pos", "k_vel", "l_pos", "l_vel", "c", "alpha1", "alpha2",
+                 "u_max", "phi", "gamma", "lam", "p_rm", "v_rm", "p_hat", "v_hat")
+
+    def __init__(self, axis: AxisConfig, ts: float) -> None:
+        self.ts = float(ts)
+        self.a = float(axis.a)
+        self.b = float(axis.b)
+        self.bd = float(axis.bd)
+        self.k_pos = float(axis.k_pos)
+        self.k_vel = float(axis.k_vel)
+        self.l_pos = float(axis.l_pos)
+        self.l_vel = float(axis.l_vel)
+        self.c = float(axis.c)
+        self.alpha1 = float(axis.alpha1)
+        self.alpha2 = float(axis.alpha2)
+        self.u_max = float(axis.u_max)
+        # eq (20)
+        self.phi = (1.0 - self.a) / self.b
+        self.gamma = ts / self.b
+        self.lam = self.bd / self.b
+        self.p_rm = self.v_rm = self.p_hat = self.v_hat = 0.0
+
+    def friction(self, v: float) -> float:
+        """Coulomb friction model of eq (17); rest is ``|v| <= FRICTION_DEADBAND``."""
+        if v > FRICTION_DEADBAND:
+            return self.alpha1
+        if v < -FRICTION_DEADBAND:
+            return -self.alpha2
+        return 0.0
+
+
+class ReferenceController:
+    """The crane servo controller of the paper, in pure Python (docs/algorithm.md).
+
+    Parameters
+    ----------
+    config : ControllerConfig
+        Gains, model and limits; validated by :func:`validate_config`.
+
+    Raises
+    ------
+    ConfigError
+        If the configuration breaks a rule of docs/algorithm.md "Configuration".
+
+    Notes
+    -----
+    A fresh controller is in the state ``reset(0.0, 0.0)``. Call :meth:`reset` with the
+    measured positions before the first step, then :meth:`start_move` for each trip.
+
+    Examples
+    --------
+    >>> ctl = ReferenceController(config)                      # doctest: +SKIP
+    >>> ctl.reset(0.05, 0.25)                                  # doctest: +SKIP
+    >>> ctl.start_move(0.50, 0.05, HoistZone.ACCELERATING)     # doctest: +SKIP
+    >>> u, signals = ctl.step(0.05, 0.25, 0.0)                 # doctest: +SKIP
+    """
+
+    def __init__(self, config: ControllerConfig) -> None:
+        validate_config(config)
+        self._config = config
+        self._ts = float(config.ts)
+        self._mass = float(config.mass)
+        self._gravity = float(config.gravity)
+        self._k_theta = float(config.k_theta)
+        self._rope_min = float(config.rope_min)
+        self._rope_max = float(config.rope_max)
+        self._swing_limit = float(config.swing_limit)
+        self._n_final = int(config.n_final)
+        self._n_correction = int(config.n_correction)
+        self._tx = _Axis(config.travel, self._ts)
+        self._hl = _Axis(config.hoist, self._ts)
+        self._last_signals: dict[str, float] = {}
+        self.reset(0.0, 0.0)
+
+    # ---------------------------------------------------------------- public state
+    @property
+    def config(self) -> ControllerConfig:
+        """The (validated) configuration."""
+        return self._config
+
+    @property
+    def moving(self) -> bool:
+        """Whether a move is active."""
+        return self._moving
+
+    @property
+    def faulted(self) -> bool:
+        """Whether a measurement fault is latched (cleared by :meth:`reset`)."""
+        return self._faults != 0
+
+    @property
+    def last_status(self) -> Status:
+        """Status of the last :meth:`step` (``Status.FAULT`` or ``Status.OK``)."""
+        return self._last_status
+
+    @property
+    def sample(self) -> int:
+        """Sample index ``j`` the next step will have."""
+        return self._j
+
+    @property
+    def reference_state(self) -> np.ndarray:
+        """Reference-model state ``[x_rm, v_xrm, l_rm, v_lrm]`` (a copy)."""
+        return np.array([self._tx.p_rm, self._tx.v_rm, self._hl.p_rm, self._hl.v_rm],
+                        dtype=float)
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """Observer state ``[x_hat, v_x_hat, l_hat, v_l_hat]`` (a copy)."""
+        return np.array([self._tx.p_hat, self._tx.v_hat, self._hl.p_hat, self._hl.v_hat],
+                        dtype=float)
+
+    @property
+    def last_signals(self) -> dict[str, float]:
+        """Signals of the last step (a copy; empty before the first step)."""
+        return dict(self._last_signals)
+
+    # ---------------------------------------------------------------- commands
+    def reset(self, x0: float, l0: float) -> None:
+        """Reset the controller at the positions ``x0`` (trolley) and ``l0`` (rope).
+
+        The reference model and the estimate become ``[x0, 0, l0, 0]``, no move is active, the
+        previous swing measurement is forgotten (the next step uses ``dtheta = 0``) and
+        faults are cleared.
+
+        Parameters
+        ----------
+        x0, l0 : float
+            Initial positions [m].
+
+        Raises
+        ------
+        ConfigError
+            If ``x0`` or ``l0`` is not finite.
+        """
+        if not (math.isfinite(x0) and math.isfinite(l0)):
+            raise ConfigError(f"reset: positions must be finite, got x0={x0}, l0={l0}")
+        for axis, p0 in ((self._tx, float(x0)), (self._hl, float(l0))):
+            axis.p_rm = p0
+            axis.v_rm = 0.0
+            axis.p_hat = p0
+            axis.v_hat = 0.0
+        self._moving = False
+        self._j = 0
+        self._theta_prev: Optional[float] = None
+        self._faults = 0
+        self._last_status = Status.OK
+        self._x_target = float(x0)
+        self._l_target = float(l0)
+        self._plan_x = LspbPlan(1, 0, 0.0)
+        self._plan_l = LspbPlan(1, 0, 0.0)
+        self._hoist_start = 0
+
+    def start_move(self, x_target: float, l_target: float,
+                   zone: HoistZone = HoistZone.ACCELERATING) -> None:
+        """Start a trip from the current reference position to ``(x_target, l_target)``.
+
+        Each axis gets a sample-exact LSPB profile (:func:`plan_lspb`). The travel profile
+        starts at sample 0, the hoist profile at sample 0 (accelerating zone) or so that it
+        ends at ``n_final`` (decelerating zone). The move lasts ``n_final + n_correction``
+        samples.
+
+        Parameters
+        ----------
+        x_target, l_target : float
+            Targets [m]; ``l_target`` must lie in ``[rope_min, rope_max]``.
+        zone : HoistZone, optional
+            Where the hoist profile sits (default: accelerating zone).
+
+        Raises
+        ------
+        CraneServoError
+            ``"move in progress"`` while a move is active (the C ABI's ``CS_ERR_BUSY``).
+        ConfigError
+            If a target is not finite, ``l_target`` is out of range or a profile does not fit
+            in ``n_final`` samples (``CS_ERR_MOVE``).
+        """
+        if self._moving:
+            raise CraneServoError("move in progress")
+        if not (math.isfinite(x_target) and math.isfinite(l_target)):
+            raise ConfigError(f"move refused: targets must be finite, got "
+                              f"x_target={x_target}, l_target={l_target}")
+        if not self._rope_min <= l_target <= self._rope_max:
+            raise ConfigError(f"move refused: l_target {l_target} outside "
+                              f"[rope_min, rope_max] = [{self._rope_min}, {self._rope_max}]")
+        try:
+            zone = HoistZone(zone)
+        except ValueError as exc:
+            raise ConfigError(f"move refused: unknown hoist zone {zone!r}") from exc
+        cfg = self._config
+        plan_x = plan_lspb(float(x_target) - self._tx.p_rm, cfg.travel.accel_max,
+                           cfg.travel.speed_max, self._ts)
+        plan_l = plan_lspb(float(l_target) - self._hl.p_rm, cfg.hoist.accel_max,
+                           cfg.hoist.speed_max, self._ts)
+        for name, plan in (("travel", plan_x), ("hoist", plan_l)):
+            if plan.n_total > self._n_final:
+                raise ConfigError(f"move refused: {name} profile needs {plan.n_total} samples, "
+                                  f"more than n_final = {self._n_final}")
+        self._plan_x = plan_x
+        self._plan_l = plan_l
+        self._hoist_start = 0 if zone == HoistZone.ACCELERATING else self._n_final - plan_l.n_total
+        self._x_target = float(x_target)
+        self._l_target = float(l_target)
+        self._j = 0
+        self._moving = True
+
+    # ---------------------------------------------------------------- the step
+    def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, float]]:
+        """Run one control step from the measurements (docs/algorithm.md "One step").
+
+        Parameters
+        ----------
+        y_x, y_l : float
+            Measured trolley position and rope length [m].
+        y_theta : float
+            Measured swing angle [rad].
+
+        Returns
+        -------
+        u : numpy.ndarray
+            Applied voltages ``[u_x, u_l]`` [V], shape (2,); ``[0, 0]`` on a fault.
+        signals : dict
+            The signals of the step (:data:`SIGNAL_NAMES`): the states as the step used them
+            and everything it computed. ``sample, phase, faults, flags`` are ints.
+
+        Notes
+        -----
+        A measurement fault does not raise: the step commands 0 V, changes no state and sets
+        :attr:`last_status` to ``Status.FAULT``; the fault is latched until :meth:`reset`.
+        """
+        y_x = float(y_x)
+        y_l = float(y_l)
+        y_theta = float(y_theta)
+        tx, hl = self._tx, self._hl
+
+        # 0. measurement check (a latched fault stays until reset)
+        if self._faults:
+            self._faults |= Fault.LATCHED
+            return self._fault_step(y_x, y_l, y_theta)
+        faults = self._measurement_faults(y_x, y_l, y_theta)
+        if faults:
+            self._faults = faults
+            return self._fault_step(y_x, y_l, y_theta)
+
+        j = self._j
+        moving = self._moving
+        in_motion = moving and j < self._n_final
+        in_correction = moving and not in_motion
+
+        # 1. t_p correction (Steps 1-3), before the reference state is used
+        if in_correction:
+            self._correction(j)
+
+        # 2. swing rate (backward difference)
+        dtheta = self._swing_rate(y_theta)
+
+        # 3. command accelerations, swing damping in the motion phase only
+        a_xr, a_lr = self._trajectory_accelerations(j) if moving else (0.0, 0.0)
+        u_cx, u_cl = self._command_accelerations(a_xr, a_lr, dtheta, y_theta, in_motion)
+
+        # 4. computed disturbance
+        fd_x, fd_l = self._computed_disturbance(u_cx, u_cl, y_l, y_theta, dtheta)
+
+        # 5.-7. feedforward, feedback, saturation
+        u_ff_x = self._feedforward(tx, u_cx, fd_x)
+        u_ff_l = self._feedforward(hl, u_cl, fd_l)
+        u_fb_x = self._feedback(tx)
+        u_fb_l = self._feedback(hl)
+        u_raw_x = u_fb_x + u_ff_x
+        u_raw_l = u_fb_l + u_ff_l
+        u_x = self._saturate(tx, u_raw_x)
+        u_l = self._saturate(hl, u_raw_l)
+
+        flags = 0
+        if u_x != u_raw_x:
+            flags |= Flag.SAT_X
+        if u_l != u_raw_l:
+            flags |= Flag.SAT_L
+        if moving:
+            flags |= Flag.MOVING
+        if in_motion:
+            flags |= Flag.SWING_DAMPING
+        if in_correction:
+            flags |= Flag.CORRECTION
+        phase = Phase.MOTION if in_motion else (Phase.CORRECTION if in_correction else Phase.IDLE)
+
+        signals = {
+            "sample": j, "phase": int(phase), "faults": 0, "flags": int(flags),
+            "y_x": y_x, "y_l": y_l, "y_theta": y_theta, "dtheta": dtheta,
+            "a_xr": a_xr, "a_lr": a_lr, "u_cx": u_cx, "u_cl": u_cl,
+            "x_rm": tx.p_rm, "v_xrm": tx.v_rm, "l_rm": hl.p_rm, "v_lrm": hl.v_rm,
+            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
+            "fd_hat_x": fd_x, "fd_hat_l": fd_l,
+            "u_ff_x": u_ff_x, "u_ff_l": u_ff_l, "u_fb_x": u_fb_x, "u_fb_l": u_fb_l,
+            "u_raw_x": u_raw_x, "u_raw_l": u_raw_l, "u_x": u_x, "u_l": u_l,
+        }
+
+        # 8. observer, fed the applied voltage; 9. reference model
+        self._observer_update(tx, y_x, u_x, fd_x)
+        self._observer_update(hl, y_l, u_l, fd_l)
+        self._reference_model_update(tx, u_cx)
+        self._reference_model_update(hl, u_cl)
+
+        # 10. bookkeeping
+        self._theta_prev = y_theta
+        self._j = j + 1
+        if moving and self._j >= self._n_final + self._n_correction:
+            self._moving = False
+        self._last_status = Status.OK
+        self._last_signals = signals
+        return np.array([u_x, u_l], dtype=float), signals
+
+    # ---------------------------------------------------------------- parts of Fig. 2
+    def _measurement_faults(self, y_x: float, y_l: float, y_theta: float) -> int:
+        """Fault bits of a measurement triple (0 when it is valid)."""
+        faults = 0
+        if not (math.isfinite(y_x) and math.isfinite(y_l) and math.isfinite(y_theta)):
+            faults |= Fault.NONFINITE
+        if math.isfinite(y_l) and (y_l <= 0.0 or y_l < self._rope_min or y_l > self._rope_max):
+            faults |= Fault.ROPE_LENGTH
+        if math.isfinite(y_theta) and abs(y_theta) >= self._swing_limit:
+            faults |= Fault.SWING_ANGLE
+        return int(faults)
+
+    def _fault_step(self, y_x: float, y_l: float, y_theta: float
+                    ) -> tuple[np.ndarray, dict[str, float]]:
+        """Safe state: 0 V, no state change, the unchanged states and zero computed signals."""
+        tx, hl = self._tx, self._hl
+        j = self._j
+        if self._moving:
+            phase = Phase.MOTION if j < self._n_final else Phase.CORRECTION
+        else:
+            phase = Phase.IDLE
+        signals: dict[str, float] = dict.fromkeys(SIGNAL_NAMES, 0.0)
+        signals.update({
+            "sample": j, "phase": int(phase), "faults": int(self._faults), "flags": 0,
+            "y_x": y_x, "y_l": y_l, "y_theta": y_theta,
+            "x_rm": tx.p_rm, "v_xrm": tx.v_rm, "l_rm": hl.p_rm, "v_lrm": hl.v_rm,
+            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
+        })
+        self._last_status = Status.FAULT
+        self._last_signals = signals
+        return np.zeros(2, dtype=float), signals
+
+    def _correction(self, j: int) -> None:
+        """t_p correction of the travel reference (Steps 1-3 of Section IV-A).
+
+        At ``j == n_final`` the reference state becomes ``[x_rm, v_xrc]`` with
+        ``v_xrc = (x_target - x_rm) / (n_correction/2 Ts)``; at ``j == n_final +
+        n_correction/2`` the reference velocity becomes 0.
+        """
+        half = self._n_correction // 2
+        if j == self._n_final:
+            self._tx.v_rm = (self._x_target - self._tx.p_rm) / (half * self._ts)
+        elif j == self._n_final + half:
+            self._tx.v_rm = 0.0
+
+    def _swing_rate(self, y_theta: float) -> float:
+        """Backward difference of the swing angle, 0 on the first step after reset."""
+        if self._theta_prev is None:
+            return 0.0
+        return (y_theta - self._theta_prev) / self._ts
+
+    def _trajectory_accelerations(self, j: int) -> tuple[float, float]:
+        """Reference accelerations ``a_xr(j), a_lr(j)`` of the active move."""
+        return (self._plan_x.acceleration(j),
+                self._plan_l.acceleration(j - self._hoist_start))
+
+    def _command_accelerations(self, a_xr: float, a_lr: float, dtheta: float, y_theta: float,
+                               damping: bool) -> tuple[float, float]:
+        """Command accelerations; swing damping ``u_cx = a_xr + k_theta dtheta / cos(theta)``."""
+        if damping:
+            return a_xr + self._k_theta * dtheta / math.cos(y_theta), a_lr
+        return a_xr, a_lr
+
+    def _computed_disturbance(self, u_cx: float, u_cl: float, y_l: float, y_theta: float,
+                              dtheta: float) -> tuple[float, float]:
+        """Computed disturbance of eqs (4), (5), (17), friction sign from ``v_rm + Ts u_c``."""
+        tx, hl = self._tx, self._hl
+        m, g, ts = self._mass, self._gravity, self._ts
+        s = math.sin(y_theta)
+        c = math.cos(y_theta)
+        fd_x = (tx.c * m * (s * s * u_cx + s * u_cl - y_l * s * dtheta * dtheta - g * c * s)
+                + tx.friction(tx.v_rm + ts * u_cx))
+        fd_l = (hl.c * m * (u_cl + s * u_cx - y_l * dtheta * dtheta - g * c)
+                + hl.friction(hl.v_rm + ts * u_cl))
+        return fd_x, fd_l
+
+    @staticmethod
+    def _feedforward(axis: _Axis, u_c: float, fd: float) -> float:
+        """Feedforward of eq (19): ``phi v_rm + gamma u_c + lambda fd``."""
+        return axis.phi * axis.v_rm + axis.gamma * u_c + axis.lam * fd
+
+    @staticmethod
+    def _feedback(axis: _Axis) -> float:
+        """State feedback of eq (13): ``K (x_rm - x_hat)``."""
+        return axis.k_pos * (axis.p_rm - axis.p_hat) + axis.k_vel * (axis.v_rm - axis.v_hat)
+
+    @staticmethod
+    def _saturate(axis: _Axis, u: float) -> float:
+        """Clamp a voltage to ``[-u_max, u_max]``."""
+        return min(max(u, -axis.u_max), axis.u_max)
+
+    @staticmethod
+    def _observer_update(axis: _Axis, y: float, u: float, fd: float) -> None:
+        """Predictor observer of eq (16), fed the applied (saturated) voltage.
+
+        ``e = y - p_hat``; ``p_hat := p_hat + Ts v_hat + l_p e``;
+        ``v_hat := a v_hat + b u - bd fd + l_v e``.
+        """
+        e = y - axis.p_hat
+        p_hat = axis.p_hat + axis.ts * axis.v_hat + axis.l_pos * e
+        v_hat = axis.a * axis.v_hat + axis.b * u - axis.bd * fd + axis.l_vel * e
+        axis.p_hat = p_hat
+        axis.v_hat = v_hat
+
+    @staticmethod
+    def _reference_model_update(axis: _Axis, u_c: float) -> None:
+        """Reference model of eq (14): ``p_rm := p_rm + Ts v_rm``, ``v_rm := v_rm + Ts u_c``."""
+        axis.p_rm = axis.p_rm + axis.ts * axis.v_rm
+        axis.v_rm = axis.v_rm + axis.ts * u_c

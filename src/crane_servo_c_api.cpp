@@ -1,0 +1,359 @@
+// C ABI of crane_servo (include/crane_servo/crane_servo.h): a thin shim over
+// crane_servo::ServoController<S>. One template per call serves the _d and _f entry points.
+// Nothing is allocated (placement new into caller storage), nothing throws (built with
+// -fno-exceptions), and every failure is a status plus a static message.
+#include "crane_servo/crane_servo.h"
+
+#include <cstdint>
+#include <new>
+#include <type_traits>
+
+#include "crane_servo/servo.hpp"
+
+namespace cs = crane_servo;
+
+// The opaque handles of the C header, completed here. `magic` tells an initialised handle
+// from arbitrary memory.
+struct cs_controller_d {
+    cs::ServoController<double> controller;
+    std::uint32_t magic;
+};
+struct cs_controller_f {
+    cs::ServoController<float> controller;
+    std::uint32_t magic;
+};
+
+namespace {
+
+constexpr std::uint32_t kMagic = 0x43535256U;  // "CSRV"
+constexpr std::size_t kStorageAlign = alignof(cs_controller_d) > alignof(cs_controller_f)
+                                          ? alignof(cs_controller_d)
+                                          : alignof(cs_controller_f);
+
+// No destroy call exists in the ABI: the caller may drop or reuse the storage at any time.
+static_assert(std::is_trivially_destructible<cs_controller_d>::value &&
+                  std::is_trivially_destructible<cs_controller_f>::value,
+              "handles must be trivially destructible");
+
+static_assert(cs::fault::kNonFinite == CS_FAULT_NONFINITE &&
+                  cs::fault::kRopeLength == CS_FAULT_ROPE_LENGTH &&
+                  cs::fault::kSwingAngle == CS_FAULT_SWING_ANGLE &&
+                  cs::fault::kLatched == CS_FAULT_LATCHED,
+              "fault bits must match crane_servo.h");
+static_assert(cs::flag::kSaturatedTravel == CS_FLAG_SAT_X &&
+                  cs::flag::kSaturatedHoist == CS_FLAG_SAT_L && cs::flag::kMoving == CS_FLAG_MOVING &&
+                  cs::flag::kSwingDamping == CS_FLAG_SWING_DAMPING &&
+                  cs::flag::kCorrection == CS_FLAG_CORRECTION,
+              "flag bits must match crane_servo.h");
+static_assert(static_cast<int>(cs::Phase::kIdle) == CS_PHASE_IDLE &&
+                  static_cast<int>(cs::Phase::kMotion) == CS_PHASE_MOTION &&
+                  static_cast<int>(cs::Phase::kCorrection) == CS_PHASE_CORRECTION,
+              "phases must match crane_servo.h");
+
+// Bare-metal targets have no thread support in the runtime; one controller task is assumed.
+#if defined(CRANE_SERVO_BARE_METAL)
+#define CRANE_SERVO_THREAD_LOCAL
+#else
+#define CRANE_SERVO_THREAD_LOCAL thread_local
+#endif
+
+CRANE_SERVO_THREAD_LOCAL const char* g_last_error = "";
+
+cs_status succeed()
+{
+    g_last_error = "";
+    return CS_OK;
+}
+
+cs_status fail(cs_status status, const char* message)
+{
+    g_last_error = message;
+    return status;
+}
+
+// The C types of one scalar.
+template <typename S>
+struct Abi;
+template <>
+struct Abi<double> {
+    using Handle = cs_controller_d;
+    using Config = cs_config_d;
+    using AxisConfig = cs_axis_config_d;
+    using Signals = cs_signals_d;
+};
+template <>
+struct Abi<float> {
+    using Handle = cs_controller_f;
+    using Config = cs_config_f;
+    using AxisConfig = cs_axis_config_f;
+    using Signals = cs_signals_f;
+};
+
+template <typename S>
+using HandleOf = typename Abi<S>::Handle;
+
+template <typename S>
+cs::AxisConfig<S> to_cpp(const typename Abi<S>::AxisConfig& c)
+{
+    return {c.a,      c.b,      c.bd,    c.k_pos, c.k_vel,     c.l_pos,    c.l_vel,
+            c.c,      c.alpha1, c.alpha2, c.u_max, c.accel_max, c.speed_max};
+}
+
+// Converts and validates; on failure the last error says which rule broke.
+template <typename S>
+cs_status to_cpp(const typename Abi<S>::Config* c, cs::Config<S>& out)
+{
+    if (c == nullptr) return fail(CS_ERR_NULL, "config must not be NULL");
+    if (c->enforce_passivity != 0 && c->enforce_passivity != 1) {
+        return fail(CS_ERR_CONFIG, "enforce_passivity must be 0 or 1");
+    }
+    out.ts = c->ts;
+    out.mass = c->mass;
+    out.gravity = c->gravity;
+    out.k_theta = c->k_theta;
+    out.rope_min = c->rope_min;
+    out.rope_max = c->rope_max;
+    out.swing_limit = c->swing_limit;
+    out.n_final = c->n_final;
+    out.n_correction = c->n_correction;
+    out.enforce_passivity = c->enforce_passivity == 1;
+    out.travel = to_cpp<S>(c->travel);
+    out.hoist = to_cpp<S>(c->hoist);
+    const cs::ConfigStatus status = cs::validate(out);
+    if (status != cs::ConfigStatus::kOk) return fail(CS_ERR_CONFIG, cs::message(status));
+    return succeed();
+}
+
+cs_status to_c(cs::Status status)
+{
+    switch (status) {
+    case cs::Status::kOk: return succeed();
+    case cs::Status::kNotConfigured:
+    case cs::Status::kNotReset: return fail(CS_ERR_NOT_READY, cs::message(status));
+    case cs::Status::kBusy: return fail(CS_ERR_BUSY, cs::message(status));
+    case cs::Status::kInitialState:
+    case cs::Status::kTargetNonFinite:
+    case cs::Status::kRopeTarget:
+    case cs::Status::kProfileTooLong: return fail(CS_ERR_MOVE, cs::message(status));
+    case cs::Status::kFault: return fail(CS_FAULT, cs::message(status));
+    }
+    return fail(CS_ERR_NOT_READY, "unknown controller status");
+}
+
+template <typename Handle>
+cs_status check(const Handle* h)
+{
+    if (h == nullptr) return fail(CS_ERR_NULL, "controller handle must not be NULL");
+    if (h->magic != kMagic) return fail(CS_ERR_NOT_READY, "controller handle is not initialised");
+    return CS_OK;
+}
+
+template <typename S>
+cs_status init(void* storage, std::size_t size, const typename Abi<S>::Config* config,
+               HandleOf<S>** out)
+{
+    if (out != nullptr) *out = nullptr;
+    if (storage == nullptr || out == nullptr) {
+        return fail(CS_ERR_NULL, "storage and out must not be NULL");
+    }
+    if (size < sizeof(HandleOf<S>)) {
+        return fail(CS_ERR_STORAGE, "storage is smaller than cs_storage_size_*()");
+    }
+    if (reinterpret_cast<std::uintptr_t>(storage) % kStorageAlign != 0U) {
+        return fail(CS_ERR_STORAGE, "storage is not aligned to cs_storage_align()");
+    }
+    cs::Config<S> cpp;
+    const cs_status status = to_cpp<S>(config, cpp);
+    if (status != CS_OK) return status;
+
+    HandleOf<S>* h = ::new (storage) HandleOf<S>{};
+    h->controller.configure(cpp);  // cannot fail: validated above
+    h->magic = kMagic;
+    *out = h;
+    return succeed();
+}
+
+template <typename S>
+cs_status validate(const typename Abi<S>::Config* config)
+{
+    cs::Config<S> cpp;
+    return to_cpp<S>(config, cpp);
+}
+
+template <typename S>
+cs_status reset(HandleOf<S>* h, S x0, S l0)
+{
+    const cs_status status = check(h);
+    if (status != CS_OK) return status;
+    return to_c(h->controller.reset(x0, l0));
+}
+
+template <typename S>
+cs_status start_move(HandleOf<S>* h, S x_target, S l_target, cs_hoist_zone zone)
+{
+    const cs_status status = check(h);
+    if (status != CS_OK) return status;
+    if (zone != CS_HOIST_ACCELERATING && zone != CS_HOIST_DECELERATING) {
+        return fail(CS_ERR_MOVE, "zone must be CS_HOIST_ACCELERATING or CS_HOIST_DECELERATING");
+    }
+    const cs::HoistZone cpp_zone = zone == CS_HOIST_DECELERATING ? cs::HoistZone::kDecelerating
+                                                                 : cs::HoistZone::kAccelerating;
+    return to_c(h->controller.start_move(x_target, l_target, cpp_zone));
+}
+
+template <typename S>
+cs_status step(HandleOf<S>* h, S y_x, S y_l, S y_theta, S* u)
+{
+    if (u == nullptr) return fail(CS_ERR_NULL, "u must not be NULL");
+    u[0] = S(0);
+    u[1] = S(0);
+    const cs_status status = check(h);
+    if (status != CS_OK) return status;
+    cs::Axes<S> applied;
+    const cs_status result = to_c(h->controller.step(y_x, y_l, y_theta, applied));
+    u[0] = applied(cs::kTravel);
+    u[1] = applied(cs::kHoist);
+    return result;
+}
+
+template <typename S>
+cs_status step_many(HandleOf<S>* h, const S* y, std::size_t n, S* u, std::size_t* done)
+{
+    if (done != nullptr) *done = 0U;
+    if (n > 0U && (y == nullptr || u == nullptr)) {
+        return fail(CS_ERR_NULL, "y and u must not be NULL");
+    }
+    const cs_status status = check(h);
+    if (status != CS_OK) return status;
+    for (std::size_t i = 0U; i < n; ++i) {
+        const cs_status result = step<S>(h, y[3U * i], y[3U * i + 1U], y[3U * i + 2U], u + 2U * i);
+        if (result != CS_OK && result != CS_FAULT) return result;
+        if (done != nullptr) *done = i + 1U;
+        if (result == CS_FAULT) return result;
+    }
+    return succeed();
+}
+
+template <typename S, std::size_t N>
+void copy(S (&to)[N], const Eigen::Array<S, static_cast<int>(N), 1>& from)
+{
+    for (std::size_t i = 0U; i < N; ++i) to[i] = from(static_cast<Eigen::Index>(i));
+}
+
+template <typename S>
+void copy_state(S (&to)[4], const cs::AxesState<S>& from)
+{
+    to[0] = from.position(cs::kTravel);
+    to[1] = from.velocity(cs::kTravel);
+    to[2] = from.position(cs::kHoist);
+    to[3] = from.velocity(cs::kHoist);
+}
+
+template <typename S>
+cs_status signals_get(const HandleOf<S>* h, typename Abi<S>::Signals* out)
+{
+    if (out == nullptr) return fail(CS_ERR_NULL, "out must not be NULL");
+    const cs_status status = check(h);
+    if (status != CS_OK) return status;
+    const cs::Signals<S>& s = h->controller.signals();
+    out->sample = s.sample;
+    out->phase = static_cast<std::int32_t>(s.phase);
+    out->faults = s.faults;
+    out->flags = s.flags;
+    copy(out->y, s.y);
+    out->dtheta = s.dtheta;
+    copy(out->a_r, s.a_r);
+    copy(out->u_c, s.u_c);
+    copy_state(out->x_rm, s.reference);
+    copy_state(out->x_hat, s.estimate);
+    copy(out->fd_hat, s.fd_hat);
+    copy(out->u_ff, s.u_ff);
+    copy(out->u_fb, s.u_fb);
+    copy(out->u_raw, s.u_raw);
+    copy(out->u, s.u);
+    return succeed();
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* cs_version(void) { return CRANE_SERVO_VERSION_STRING; }
+
+const char* cs_last_error(void) { return g_last_error; }
+
+const char* cs_status_name(cs_status status)
+{
+    switch (status) {
+    case CS_OK: return "CS_OK";
+    case CS_ERR_NULL: return "CS_ERR_NULL";
+    case CS_ERR_STORAGE: return "CS_ERR_STORAGE";
+    case CS_ERR_CONFIG: return "CS_ERR_CONFIG";
+    case CS_ERR_NOT_READY: return "CS_ERR_NOT_READY";
+    case CS_ERR_BUSY: return "CS_ERR_BUSY";
+    case CS_ERR_MOVE: return "CS_ERR_MOVE";
+    case CS_FAULT: return "CS_FAULT";
+    }
+    return "CS_UNKNOWN";
+}
+
+size_t cs_storage_align(void) { return kStorageAlign; }
+
+size_t cs_storage_size_d(void) { return sizeof(cs_controller_d); }
+cs_status cs_init_d(void* storage, size_t size, const cs_config_d* config, cs_controller_d** out)
+{
+    return init<double>(storage, size, config, out);
+}
+cs_status cs_validate_d(const cs_config_d* config) { return validate<double>(config); }
+cs_status cs_reset_d(cs_controller_d* ctl, double x0, double l0)
+{
+    return reset<double>(ctl, x0, l0);
+}
+cs_status cs_start_move_d(cs_controller_d* ctl, double x_target, double l_target,
+                          cs_hoist_zone zone)
+{
+    return start_move<double>(ctl, x_target, l_target, zone);
+}
+cs_status cs_step_d(cs_controller_d* ctl, double y_x, double y_l, double y_theta, double* u)
+{
+    return step<double>(ctl, y_x, y_l, y_theta, u);
+}
+cs_status cs_signals_get_d(const cs_controller_d* ctl, cs_signals_d* out)
+{
+    return signals_get<double>(ctl, out);
+}
+cs_status cs_step_many_d(cs_controller_d* ctl, const double* y, size_t n, double* u,
+                         size_t* done)
+{
+    return step_many<double>(ctl, y, n, u, done);
+}
+
+size_t cs_storage_size_f(void) { return sizeof(cs_controller_f); }
+cs_status cs_init_f(void* storage, size_t size, const cs_config_f* config, cs_controller_f** out)
+{
+    return init<float>(storage, size, config, out);
+}
+cs_status cs_validate_f(const cs_config_f* config) { return validate<float>(config); }
+cs_status cs_reset_f(cs_controller_f* ctl, float x0, float l0)
+{
+    return reset<float>(ctl, x0, l0);
+}
+cs_status cs_start_move_f(cs_controller_f* ctl, float x_target, float l_target,
+                          cs_hoist_zone zone)
+{
+    return start_move<float>(ctl, x_target, l_target, zone);
+}
+cs_status cs_step_f(cs_controller_f* ctl, float y_x, float y_l, float y_theta, float* u)
+{
+    return step<float>(ctl, y_x, y_l, y_theta, u);
+}
+cs_status cs_signals_get_f(const cs_controller_f* ctl, cs_signals_f* out)
+{
+    return signals_get<float>(ctl, out);
+}
+cs_status cs_step_many_f(cs_controller_f* ctl, const float* y, size_t n, float* u, size_t* done)
+{
+    return step_many<float>(ctl, y, n, u, done);
+}
+
+}  // extern "C"

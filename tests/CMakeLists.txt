@@ -1,0 +1,111 @@
+# C++ unit tests, an ASan+UBSan twin of each, and the packaging / firmware checks.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(CRANE_SERVO_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer)
+
+# The C ABI once more, sanitized, for the sanitized test executables.
+add_library(crane_servo_c_api_asan STATIC ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp)
+target_link_libraries(crane_servo_c_api_asan PUBLIC crane_servo_servo)
+target_compile_options(crane_servo_c_api_asan PRIVATE -fno-exceptions -fno-rtti -ffp-contract=off
+                       ${CRANE_SERVO_SANITIZERS})
+target_link_options(crane_servo_c_api_asan PUBLIC ${CRANE_SERVO_SANITIZERS})
+crane_servo_strict(crane_servo_c_api_asan)
+
+# Every tests/cpp/test_*.cpp is its own executable (new files are picked up at the next build).
+file(GLOB CRANE_SERVO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/test_*.cpp)
+foreach(source IN LISTS CRANE_SERVO_TEST_SOURCES)
+  get_filename_component(name ${source} NAME_WE)
+
+  add_executable(${name} ${source})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
+  target_link_libraries(${name} PRIVATE crane_servo::servo crane_servo::crane_servo
+                        GTest::gtest_main)
+  crane_servo_strict(${name})
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60)
+
+  add_executable(${name}_asan ${source})
+  target_include_directories(${name}_asan PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp)
+  target_compile_options(${name}_asan PRIVATE ${CRANE_SERVO_SANITIZERS})
+  target_link_libraries(${name}_asan PRIVATE crane_servo_c_api_asan GTest::gtest_main)
+  crane_servo_strict(${name}_asan)
+  gtest_discover_tests(${name}_asan TEST_PREFIX "asan.${name}." DISCOVERY_TIMEOUT 60)
+endforeach()
+
+# The C header must stay plain C (cffi reads it too).
+add_library(crane_servo_c_header_check OBJECT cpp/c_header_check.c)
+target_include_directories(crane_servo_c_header_check PRIVATE ${PROJECT_SOURCE_DIR}/include)
+set_target_properties(crane_servo_c_header_check PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
+crane_servo_strict(crane_servo_c_header_check)
+
+# ---- No heap, no exceptions ------------------------------------------------------------------
+set(CRANE_SERVO_CHECK_NO_HEAP ${PROJECT_SOURCE_DIR}/cmake/check_no_heap.cmake)
+set(CRANE_SERVO_ABI_SYMBOLS "cs_step_d;cs_step_f;cs_init_d;cs_init_f")
+
+add_test(NAME check_no_heap.host_static
+         COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:crane_servo_static> -DNM=${CMAKE_NM}
+                 "-DREQUIRE=${CRANE_SERVO_ABI_SYMBOLS}" -P ${CRANE_SERVO_CHECK_NO_HEAP})
+
+# Proof that the check is not vacuous: it must reject a library that allocates and throws.
+add_library(crane_servo_heap_canary STATIC cpp/heap_canary.cpp)
+add_test(NAME check_no_heap.rejects_heap_canary
+         COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:crane_servo_heap_canary> -DNM=${CMAKE_NM}
+                 -P ${CRANE_SERVO_CHECK_NO_HEAP})
+set_tests_properties(check_no_heap.rejects_heap_canary PROPERTIES
+  PASS_REGULAR_EXPRESSION "references heap or exception support:.*_Znw.*__cxa_throw.*malloc")
+
+# ---- Cortex-M4F cross build ------------------------------------------------------------------
+find_program(CRANE_SERVO_ARM_GXX arm-none-eabi-g++)
+find_program(CRANE_SERVO_ARM_NM arm-none-eabi-nm)
+if(CRANE_SERVO_ARM_GXX AND CRANE_SERVO_ARM_NM)
+  set(_m4f_dir ${CMAKE_BINARY_DIR}/cortex-m4f)
+  # The toolchain confines package search to the (empty) sysroot: point at the host Eigen.
+  add_test(NAME cross.cortex-m4f.build
+           COMMAND ${CMAKE_CTEST_COMMAND}
+                   --build-and-test ${PROJECT_SOURCE_DIR} ${_m4f_dir}
+                   --build-generator ${CMAKE_GENERATOR}
+                   --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+                   --build-target crane_servo_static
+                   --build-noclean
+                   --build-options
+                     -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/cortex-m4f.cmake
+                     -DCMAKE_BUILD_TYPE=MinSizeRel
+                     -DEigen3_DIR=${Eigen3_DIR})
+  set_tests_properties(cross.cortex-m4f.build PROPERTIES
+    FIXTURES_SETUP cortex_m4f_build
+    TIMEOUT 600)
+
+  add_test(NAME cross.cortex-m4f.check_no_heap
+           COMMAND ${CMAKE_COMMAND} -DFILE=${_m4f_dir}/libcrane_servo_static.a
+                   -DNM=${CRANE_SERVO_ARM_NM} "-DREQUIRE=${CRANE_SERVO_ABI_SYMBOLS}"
+                   -P ${CRANE_SERVO_CHECK_NO_HEAP})
+  set_tests_properties(cross.cortex-m4f.check_no_heap PROPERTIES
+    FIXTURES_REQUIRED cortex_m4f_build)
+else()
+  message(STATUS "crane_servo: arm-none-eabi toolchain not found, cross-build tests skipped")
+endif()
+
+# ---- find_package(crane_servo) from an installed tree -----------------------------------------
+set(_prefix ${CMAKE_BINARY_DIR}/find_package_prefix)
+set(_consumer_dir ${CMAKE_BINARY_DIR}/find_package_consumer)
+add_test(NAME find_package.install
+         COMMAND ${CMAKE_COMMAND} --install ${CMAKE_BINARY_DIR} --prefix ${_prefix})
+set_tests_properties(find_package.install PROPERTIES FIXTURES_SETUP crane_servo_installed)
+
+add_test(NAME find_package.build_consumer
+         COMMAND ${CMAKE_CTEST_COMMAND}
+                 --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/find_package_consumer
+                                  ${_consumer_dir}
+                 --build-generator ${CMAKE_GENERATOR}
+                 --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+                 --build-noclean
+                 --build-options
+                   -DCMAKE_PREFIX_PATH=${_prefix}
+                   -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+set_tests_properties(find_package.build_consumer PROPERTIES
+  FIXTURES_REQUIRED crane_servo_installed
+  FIXTURES_SETUP crane_servo_consumer)
+
+add_test(NAME find_package.run_consumer COMMAND ${_consumer_dir}/crane_servo_consumer)
+set_tests_properties(find_package.run_consumer PROPERTIES FIXTURES_REQUIRED crane_servo_consumer)

@@ -1,0 +1,126 @@
+// Shared fixtures of the C++ tests: the paper's controller configuration (Ts = 0.01 s, gains
+// by pole placement as in DESIGN.md), the scalar types every typed test runs over, and an
+// ideal linear plant.
+#ifndef CRANE_SERVO_TESTS_PAPER_CONFIG_HPP
+#define CRANE_SERVO_TESTS_PAPER_CONFIG_HPP
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "crane_servo/servo.hpp"
+
+namespace crane_servo_test {
+
+using Scalars = ::testing::Types<double, float>;
+
+// Loose enough for float, tight for double.
+template <typename S>
+constexpr double tolerance()
+{
+    return sizeof(S) == sizeof(double) ? 1e-9 : 2e-4;
+}
+
+constexpr double kTs = 0.01;
+constexpr double kPi = 3.14159265358979323846;
+
+// ZOH model (eqs 9-12), K placing A - B K at {p1, p2}, L placing A - L C at {o1, o2}.
+inline crane_servo::AxisConfig<double> design_axis(double j, double b_visc, double k_motor,
+                                                   double p1, double p2, double o1, double o2)
+{
+    crane_servo::AxisConfig<double> c;
+    c.a = std::exp(-b_visc * kTs / j);
+    c.b = k_motor * (1.0 - c.a) / b_visc;
+    c.bd = (1.0 - c.a) / b_visc;
+    c.k_vel = (1.0 + c.a - (p1 + p2)) / c.b;
+    c.k_pos = (p1 * p2 - c.a + c.b * c.k_vel) / (kTs * c.b);
+    c.l_pos = 1.0 + c.a - (o1 + o2);
+    c.l_vel = (o1 * o2 - (1.0 - c.l_pos) * c.a) / kTs;
+    c.u_max = 24.0;
+    return c;
+}
+
+inline crane_servo::Config<double> paper_config_double()
+{
+    crane_servo::Config<double> c;
+    c.ts = kTs;
+    c.mass = 0.8;
+    c.gravity = 9.81;
+    c.k_theta = 0.2;
+    c.rope_min = 0.02;
+    c.rope_max = 0.6;
+    c.swing_limit = kPi / 2.0;
+    c.n_final = 900U;
+    c.n_correction = 500U;
+    c.enforce_passivity = true;
+
+    c.travel = design_axis(75e-4, 0.0963, 14e-4, 0.62, 0.88, 0.3, 0.35);
+    c.travel.c = 13e-3 * 37.5e-3;
+    c.travel.alpha1 = 23e-4;
+    c.travel.alpha2 = 21e-4;
+    c.travel.accel_max = 0.0225;
+    c.travel.speed_max = 0.09;
+
+    c.hoist = design_axis(66e-4, 24.55e-2, 14e-4, 0.73, 0.74, 0.3, 0.35);
+    c.hoist.c = 13e-3 * 13.5e-3;
+    c.hoist.alpha1 = 13e-4;
+    c.hoist.alpha2 = 14e-4;
+    c.hoist.accel_max = 0.05;
+    c.hoist.speed_max = 0.1;
+    return c;
+}
+
+template <typename S>
+crane_servo::AxisConfig<S> cast_axis(const crane_servo::AxisConfig<double>& d)
+{
+    return {S(d.a),      S(d.b),      S(d.bd),     S(d.k_pos),  S(d.k_vel),
+            S(d.l_pos),  S(d.l_vel),  S(d.c),      S(d.alpha1), S(d.alpha2),
+            S(d.u_max),  S(d.accel_max), S(d.speed_max)};
+}
+
+template <typename S>
+crane_servo::Config<S> paper_config()
+{
+    const crane_servo::Config<double> d = paper_config_double();
+    crane_servo::Config<S> c;
+    c.ts = S(d.ts);
+    c.mass = S(d.mass);
+    c.gravity = S(d.gravity);
+    c.k_theta = S(d.k_theta);
+    c.rope_min = S(d.rope_min);
+    c.rope_max = S(d.rope_max);
+    c.swing_limit = S(d.swing_limit);
+    c.n_final = d.n_final;
+    c.n_correction = d.n_correction;
+    c.enforce_passivity = d.enforce_passivity;
+    c.travel = cast_axis<S>(d.travel);
+    c.hoist = cast_axis<S>(d.hoist);
+    return c;
+}
+
+// The controller's own model, x(k+1) = A x + B u - bd f_d per axis, driven by a disturbance the
+// test chooses. With f_d equal to the controller's computed disturbance it is the ideal plant.
+template <typename S>
+struct LinearPlant {
+    crane_servo::Config<S> config;
+    crane_servo::AxesState<S> state;
+
+    LinearPlant(const crane_servo::Config<S>& c, S x0, S l0) : config(c)
+    {
+        state.position << x0, l0;
+        state.velocity.setZero();
+    }
+
+    void update(const crane_servo::Axes<S>& u, const crane_servo::Axes<S>& fd)
+    {
+        const crane_servo::Axes<S> a(config.travel.a, config.hoist.a);
+        const crane_servo::Axes<S> b(config.travel.b, config.hoist.b);
+        const crane_servo::Axes<S> bd(config.travel.bd, config.hoist.bd);
+        state.position = state.position + config.ts * state.velocity;
+        state.velocity = a * state.velocity + b * u - bd * fd;
+    }
+};
+
+}  // namespace crane_servo_test
+
+#endif  // CRANE_SERVO_TESTS_PAPER_CONFIG_HPP

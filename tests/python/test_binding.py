@@ -1,0 +1,72 @@
+"""The C library from Python: cffi (the binding) and plain ctypes (a smoke test)."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+
+from crane_servo.binding import LibraryController, header_path, library_path, version
+from crane_servo.config import Fault, HoistZone, Status
+from crane_servo.errors import LibraryError
+
+
+def test_ctypes_can_load_the_library_and_call_it():
+    lib = ctypes.CDLL(str(library_path()))
+    lib.cs_version.restype = ctypes.c_char_p
+    lib.cs_status_name.restype = ctypes.c_char_p
+    lib.cs_storage_size_d.restype = ctypes.c_size_t
+    lib.cs_validate_d.argtypes = [ctypes.c_void_p]
+    assert lib.cs_version().decode() == version()
+    assert lib.cs_status_name(Status.ERR_CONFIG) == b"CS_ERR_CONFIG"
+    assert lib.cs_storage_size_d() > 0
+    assert lib.cs_validate_d(None) == Status.ERR_NULL
+
+
+def test_header_is_shipped_with_the_library():
+    assert header_path().read_text().count("cffi:begin") == 1
+
+
+@pytest.mark.parametrize("scalar", ["double", "float"])
+def test_bad_configuration_is_refused_with_status_and_message(gains, scalar):
+    bad = gains.config.replace(ts=-0.01)
+    with pytest.raises(LibraryError) as err:
+        LibraryController(bad, scalar)
+    assert err.value.name == "CS_ERR_CONFIG" and err.value.message
+
+
+def test_busy_and_bad_move_are_refused(gains):
+    ctl = LibraryController(gains.config)
+    ctl.reset(0.05, 0.25)
+    with pytest.raises(LibraryError, match="CS_ERR_MOVE"):
+        ctl.start_move(0.5, 10.0)
+    ctl.start_move(0.5, 0.05, HoistZone.ACCELERATING)
+    with pytest.raises(LibraryError, match="CS_ERR_BUSY"):
+        ctl.start_move(0.05, 0.25)
+
+
+@pytest.mark.parametrize("y", [(math.nan, 0.25, 0.0), (0.05, 0.0, 0.0),
+                               (0.05, 0.25, math.pi / 2)])
+def test_fault_commands_zero_volts_and_latches(gains, y):
+    ctl = LibraryController(gains.config)
+    ctl.reset(0.05, 0.25)
+    u, sig = ctl.step(*y)
+    assert ctl.last_status == Status.FAULT and np.all(u == 0) and sig["faults"]
+    u, sig = ctl.step(0.05, 0.25, 0.0)
+    assert ctl.faulted and np.all(u == 0) and sig["faults"] & Fault.LATCHED
+    ctl.reset(0.05, 0.25)
+    ctl.step(0.05, 0.25, 0.0)
+    assert ctl.last_status == Status.OK
+
+
+def test_signals_have_every_trace_key(gains):
+    from crane_servo.trace import SIGNAL_COLUMNS
+
+    ctl = LibraryController(gains.config)
+    ctl.reset(0.05, 0.25)
+    _, sig = ctl.step(0.05, 0.25, 0.0)
+    assert set(SIGNAL_COLUMNS) - {"fault"} <= set(sig)
+    # At rest, the hoist holds the load: u_l balances gravity through the computed disturbance.
+    assert sig["u_l"] == pytest.approx(-gains.config.hoist.c * 0.8 * 9.81 / 14e-4, rel=1e-9)
