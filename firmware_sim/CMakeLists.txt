@@ -6,8 +6,8 @@
 #   M0:     cmake -S firmware_sim -B build/fw-microbit -DCMAKE_TOOLCHAIN_FILE=cmake/cortex-m0.cmake
 # Options: CRANE_SERVO_BOARD (posix | mps2-an386 | mps2-an385 | microbit, default from the
 # toolchain's core), CRANE_SERVO_SCALAR (float | fixed | double(host only)),
-# CRANE_SERVO_GAINS_HEADER (the generated gains header; default: a stand-in generated into
-# the build directory from the paper's gains by tools/gen_default_gains.py).
+# CRANE_SERVO_GAINS_HEADER (the generated gains header; default: config/crane_servo_gains.h,
+# the paper's design as `crane-servo design` writes it).
 cmake_minimum_required(VERSION 3.20)
 project(crane_servo_fw LANGUAGES C CXX)
 
@@ -74,24 +74,20 @@ endif()
 
 # ---- gains header ----------------------------------------------------------------------
 set(_gains_dir "${CMAKE_CURRENT_BINARY_DIR}/gains")
-if(CRANE_SERVO_GAINS_HEADER)
-  get_filename_component(_gains_src "${CRANE_SERVO_GAINS_HEADER}" ABSOLUTE)
-  if(NOT EXISTS "${_gains_src}")
-    message(FATAL_ERROR "CRANE_SERVO_GAINS_HEADER=${_gains_src} does not exist")
-  endif()
-  # Copied under the fixed name the application includes; re-copied when it changes.
-  add_custom_command(OUTPUT "${_gains_dir}/crane_servo_gains.h"
-                     COMMAND ${CMAKE_COMMAND} -E make_directory "${_gains_dir}"
-                     COMMAND ${CMAKE_COMMAND} -E copy "${_gains_src}" "${_gains_dir}/crane_servo_gains.h"
-                     DEPENDS "${_gains_src}" COMMENT "crane_servo_gains.h from ${_gains_src}")
-else()
-  find_package(Python3 COMPONENTS Interpreter REQUIRED)
-  set(_gen "${CMAKE_CURRENT_SOURCE_DIR}/tools/gen_default_gains.py")
-  add_custom_command(OUTPUT "${_gains_dir}/crane_servo_gains.h"
-                     COMMAND ${CMAKE_COMMAND} -E make_directory "${_gains_dir}"
-                     COMMAND Python3::Interpreter "${_gen}" "${_gains_dir}/crane_servo_gains.h"
-                     DEPENDS "${_gen}" COMMENT "stand-in crane_servo_gains.h (paper gains)")
+if(NOT CRANE_SERVO_GAINS_HEADER)
+  # The paper's design, written by `crane-servo design --out firmware_sim/config`; a pytest
+  # test keeps it equal to what crane_servo.codegen generates.
+  set(CRANE_SERVO_GAINS_HEADER "${CMAKE_CURRENT_SOURCE_DIR}/config/crane_servo_gains.h")
 endif()
+get_filename_component(_gains_src "${CRANE_SERVO_GAINS_HEADER}" ABSOLUTE)
+if(NOT EXISTS "${_gains_src}")
+  message(FATAL_ERROR "CRANE_SERVO_GAINS_HEADER=${_gains_src} does not exist")
+endif()
+# Copied under the fixed name the application includes; re-copied when it changes.
+add_custom_command(OUTPUT "${_gains_dir}/crane_servo_gains.h"
+                   COMMAND ${CMAKE_COMMAND} -E make_directory "${_gains_dir}"
+                   COMMAND ${CMAKE_COMMAND} -E copy "${_gains_src}" "${_gains_dir}/crane_servo_gains.h"
+                   DEPENDS "${_gains_src}" COMMENT "crane_servo_gains.h from ${_gains_src}")
 add_custom_target(crane_servo_gains DEPENDS "${_gains_dir}/crane_servo_gains.h")
 
 # ---- common compile settings -----------------------------------------------------------

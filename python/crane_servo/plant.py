@@ -36,18 +36,59 @@ Physics notes
 
 Coulomb friction
 ----------------
-``f_cf(v) = alpha1 tanh(v / v_eps)`` for ``v >= 0`` and ``alpha2 tanh(v / v_eps)`` for
-``v < 0``: eq (17) (``alpha1``, ``-alpha2``, zero at rest) smoothed over a velocity band
-``v_eps`` (default 2e-4 m/s, :class:`PlantOptions`). Outside a few ``v_eps`` it *is* eq (17)
-(``tanh(5) = 0.99991``). The price of smoothing: under a net force ``F`` below the breakaway
-level an axis creeps at ``v_eps * atanh(F / alpha)`` instead of sticking (at ``F = alpha / 2``
-about 0.11 mm/s, two travel encoder counts per second); the price of a smaller ``v_eps`` is
+Two models (:class:`PlantOptions` ``friction_model``):
+
+**Stick-slip (default)**, Karnopp-type with exact sticking: each axis is in a *mode*, slipping
+``+1`` / ``-1`` with the kinetic friction of eq (17), ``alpha1`` / ``-alpha2``, at *any*
+nonzero speed, or *stuck* (``0``). A stuck axis has ``v = 0`` and its acceleration
+constrained to 0; its friction is the *holding force* that achieves that, from rows 1-2 of the
+linear system with that axis' acceleration set to 0 while the other axis (stuck, or slipping
+with its kinetic friction) and the pendulum keep moving (``_StickSlip.hold``). It stays stuck
+while the holding force is within the breakaway level, ``static_factor * alpha1`` pushing
+positive and ``static_factor * alpha2`` negative (``static_factor`` 1 by default: static =
+kinetic); beyond it, it slips toward the push. Both axes stick independently; if both would
+break away at once, the larger excess acceleration goes first and the other is re-checked.
+
+The model is integrated as a hybrid system, mode by mode: inside a mode the right-hand side
+is smooth (a slipping axis' friction is held at its mode's value, not re-read from
+``sign(v)``) and the integrators stop at every *event*: a slipping axis' velocity reaching 0
+(then it sticks, or reverses if the holding force exceeds breakaway the other way), a stuck
+axis' holding force reaching breakaway (then it slips). RK4 locates an event inside a substep
+by regula falsi on the substep size (:func:`~crane_servo.integrators.rk4_locate`, to
+``|v| <= 1e-13`` m/s), ``solve_ivp`` with terminal events on its dense output (the
+reference); both then set the stopped velocity to exactly 0 and continue the rest of the
+interval in the new mode. Why not the textbook Karnopp shortcuts: ``a = -v/h`` inside a band
+makes the stuck dynamics stiff (rate ``1/h``) and step-size dependent, and clamping ``v`` at
+the end of a step lets one RK4 step straddle a friction switch (first-order there, and the
+sign flips from step to step: chatter); with events no step straddles a switch, a stuck axis
+is integrated as locked (its position is constant to the last bit), the holding force does no
+work (``v = 0``), and the only state change is zeroing a velocity within ``1e-13`` m/s of 0.
+The mode is classified at the start of every sample (the voltage changes there) and after
+events; RK4 keeps it across substeps in between, so RK4 and the reference run the same
+automaton and differ by truncation error only (four-trip test: 5e-11 m, 1e-8 rad, at 2 ms
+substeps: about 30 us per 10 ms sample).
+
+``v_stick`` (default 1e-6 m/s) is the speed up to which an axis counts as at rest where the
+mode is classified from the state alone (a sample start, :meth:`CranePlant.derivatives`,
+an arbitrary initial state); a candidate sticks if its holding force allows it, and its
+velocity is then set to 0. 1e-6 m/s is ten times below the slowest motion the controller
+commands (the 1e-5..1e-4 m/s ``t_p`` position-correction ramps, which must see the full
+kinetic friction), equals the controller's own rest threshold (docs/algorithm.md step 4),
+and is far above the event residual; zeroing at most 1e-6 m/s removes at most
+``J v^2 / (2 c)`` ~ 1e-11 J, which friction would have dissipated within ``J v / alpha`` ~
+3 us anyway.
+
+**tanh**: ``f_cf(v) = alpha1 tanh(v / v_eps)`` for ``v >= 0`` and ``alpha2 tanh(v / v_eps)`` for
+``v < 0``: eq (17) smoothed over a velocity band ``v_eps`` (default 2e-4 m/s). Outside a few
+``v_eps`` it *is* eq (17) (``tanh(5) = 0.99991``). The price of smoothing: under a net force
+``F`` below the breakaway level an axis creeps at ``v_eps * atanh(F / alpha)`` instead of
+sticking (at ``F = alpha / 2`` about 0.11 mm/s, two travel encoder counts per second), and at
+the controller's slow ``t_p`` ramps (1e-5..1e-4 m/s) the plant's friction is only a fraction
+of the ``alpha`` the controller compensates, so it overshoots (0.29 mm final error on trip 1
+of the paper experiment, vs 0.008 mm with stick-slip); the price of a smaller ``v_eps`` is
 stiffness, ``alpha / (v_eps J)`` = 1533 1/s for the paper's travel at 2e-4 m/s, that the
 fixed-step RK4 must resolve (the automatic substep keeps ``h lambda = 1.5``: 11 substeps per
-10 ms sample, about 45 us per sample; 1e-4 m/s would need 21 substeps, 1e-3 m/s creeps five
-times faster). Over the four-trip test run RK4 stays within 5e-9 rad and 2e-10 m of the
-``solve_ivp`` reference. A stick-slip (Karnopp) model would need event location at every
-stop and was not chosen.
+10 ms sample, about 45 us per sample; 1e-5 m/s would need about 200).
 
 Inputs and sensors
 ------------------

@@ -86,3 +86,13 @@ def test_generated_header_is_valid_c(gains, tmp_path):
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-c",
                     f"-I{header_path().parents[1]}", f"-I{tmp_path}", str(tmp_path / "use.c"),
                     "-o", str(tmp_path / "use.o")], check=True)
+
+
+def test_committed_firmware_gains_header_is_up_to_date(gains):
+    """firmware_sim/config/crane_servo_gains.h is what `crane-servo design` writes today."""
+    from pathlib import Path
+
+    committed = Path(__file__).resolve().parents[2] / "firmware_sim" / "config" / \
+        "crane_servo_gains.h"
+    assert committed.read_text() == render_header(gains), \
+        "regenerate: crane-servo design --out firmware_sim/config"
