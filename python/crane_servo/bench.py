@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from functools import partial
 from typing import Callable, Sequence
 
 from .design import Gains, design
@@ -28,6 +29,23 @@ def best_of(fn: Callable[[], object], repeat: int) -> float:
         fn()
         best = min(best, time.perf_counter() - start)
     return best
+
+
+def _step_many_ns(gains: Gains, stream: MeasurementStream, scalar: str, repeat: int) -> float:
+    """C++ step time: ``cs_step_many`` over the stream, one call per trip."""
+    from .binding import LibraryController
+
+    ctl = LibraryController(gains.config, scalar)  # type: ignore[arg-type]
+    n_trip = gains.config.n_final + gains.config.n_correction
+    trips = [(trip, stream.y[i * n_trip:(i + 1) * n_trip]) for i, trip in enumerate(stream.trips)]
+
+    def run() -> None:
+        ctl.reset(stream.x0, stream.l0)
+        for trip, y in trips:
+            ctl.start_move(trip.x_target, trip.l_target, trip.zone)
+            ctl.step_many(y)
+
+    return best_of(run, repeat) / stream.y.shape[0] * 1e9
 
 
 def _binding_call_ns(gains: Gains, stream: MeasurementStream, repeat: int) -> float:
@@ -57,12 +75,12 @@ def run_benchmarks(quick: bool = False) -> Sequence[str]:
 
     step_ns = {}
     for scalar in ("double", "float"):
-        step_ns[scalar] = best_of(lambda s=scalar: replay(gains.config, stream, "library", s),
-                                  repeat) / n * 1e9
+        step_ns[scalar] = _step_many_ns(gains, stream, scalar, repeat)
         lines.append(f"  C++ step, {scalar:<6} (cs_step_many):   {step_ns[scalar]:9.1f} ns")
     call_ns = _binding_call_ns(gains, stream, repeat)
     lines.append(f"  one binding call (cffi cs_step_d):   {call_ns:9.1f} ns")
-    twin_us = best_of(lambda: replay(gains.config, stream, "python"), max(1, repeat // 3)) / n * 1e6
+    twin_us = best_of(partial(replay, gains.config, stream, "python"),
+                      max(1, repeat // 3)) / n * 1e6
     lines.append(f"  Python twin step:                    {twin_us:9.2f} us")
     lines.append(f"  twin / C++ double step:              {twin_us * 1e3 / step_ns['double']:9.0f} x")
 
@@ -71,7 +89,7 @@ def run_benchmarks(quick: bool = False) -> Sequence[str]:
         if quick and integrator == "solve_ivp":
             continue
         options = dataclasses.replace(PlantOptions(), integrator=integrator)
-        wall = best_of(lambda o=options: paper_experiment(gains, plant_options=o), 1)
+        wall = best_of(partial(paper_experiment, gains, plant_options=options), 1)
         lines.append(f"  paper experiment, {integrator:<9} plant: {wall:7.2f} s wall for "
                      f"{simulated:.0f} s simulated = {simulated / wall:6.1f}x real time")
     return lines

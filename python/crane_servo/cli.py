@@ -1,4 +1,4 @@
-"""Command line: ``crane-servo design | paper | parity | bench``."""
+"""Command line: ``crane-servo design | paper | parity | bench | pil | budget``."""
 
 from __future__ import annotations
 
@@ -14,16 +14,20 @@ __all__ = ["main"]
 
 
 class _Progress:
-    """One self-overwriting status line on stderr."""
+    """A self-overwriting status line on a terminal; one line per run otherwise (CI logs)."""
 
     def __init__(self) -> None:
         self.started = time.perf_counter()
+        self.tty = sys.stderr.isatty()
 
     def __call__(self, name: str, done: int, total: int) -> None:
+        if not self.tty and done < total:
+            return
         width = 30
         filled = width * done // max(total, 1)
         elapsed = time.perf_counter() - self.started
-        sys.stderr.write(f"\r  {name:<17} [{'#' * filled}{'.' * (width - filled)}] "
+        sys.stderr.write(f"{chr(13) if self.tty else ''}  {name:<17} "
+                         f"[{'#' * filled}{'.' * (width - filled)}] "
                          f"{done:>5}/{total} samples  {elapsed:5.1f} s")
         if done >= total:
             sys.stderr.write("\n")
@@ -50,6 +54,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     from .report import largest, metrics_table, write_outputs
 
     gains = design()
+    print(gains.summary())
     print(f"paper experiment: 4 trips with and without swing control "
           f"(backend {args.backend}, scalar {args.scalar})")
     runs = {}
@@ -84,6 +89,61 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _selected_images(args: argparse.Namespace) -> list[str]:
+    from .pil import IMAGES
+
+    names = [n for n, spec in IMAGES.items()
+             if (not args.board or spec.board in args.board)
+             and (not args.scalar or spec.scalar in args.scalar)]
+    if not names:
+        raise CraneServoError("no firmware image matches the --board/--scalar selection")
+    return names
+
+
+def _cmd_pil(args: argparse.Namespace) -> int:
+    from . import pil
+
+    names = _selected_images(args)
+    if not pil.qemu_available() and any(pil.IMAGES[n].cross for n in names):
+        raise CraneServoError("qemu-system-arm is not installed (make system installs it)")
+    print(f"building {len(names)} firmware image(s): {', '.join(names)}", file=sys.stderr)
+    images = pil.build_images(names, args.build_root)
+    stream = pil.truncate_stream(pil.paper_stream(), args.samples)
+    print(f"processor-in-the-loop: {stream.y.shape[0]} samples of the paper's experiment "
+          f"({len(stream.trips)} trips, recorded closed-loop, float32), each image vs the host "
+          f"library")
+    refs: dict = {}
+    results = [pil.compare_image(img, stream, references=refs, icount=False)
+               for img in images.values()]
+    for line in pil.format_pil(results):
+        print(line)
+    if not pil.host_fixed_available():
+        print("note: the host library has no fixed-point controller yet (C ABI _q functions): "
+              "fixed images are compared with the host double only")
+    return 0 if all(r.passed for r in results) else 1
+
+
+def _cmd_budget(args: argparse.Namespace) -> int:
+    from . import pil
+
+    if not pil.qemu_available():
+        raise CraneServoError("qemu-system-arm is not installed (make system installs it)")
+    names = [n for n in _selected_images(args) if pil.IMAGES[n].cross]
+    print(f"building {len(names)} firmware image(s): {', '.join(names)}", file=sys.stderr)
+    images = pil.build_images(names, args.build_root)
+    stream = pil.paper_stream()
+    rows = pil.budget_table(images, stream)
+    print(f"budget: {stream.y.shape[0]} controller steps per image under qemu-system-arm "
+          f"-icount shift=0 (instructions counted by the firmware: SysTick, calibrated); "
+          f"sizes by arm-none-eabi-size, flash = text + data, RAM = data + bss; controller = "
+          f"crane_servo_ctl_only.elf - crane_servo_no_ctl.elf")
+    for line in pil.format_budget(rows):
+        print(line)
+    ok = all(r.insn_ok is not False for r in rows) and all(r.size_ok for r in rows
+                                                            if r.insn_target is not None)
+    return 0 if ok or not args.check else 1
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="crane-servo", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -95,7 +155,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("paper", help="run the paper's experiment on the simulated crane")
     p.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
     p.add_argument("--backend", choices=("library", "python"), default="library")
-    p.add_argument("--scalar", choices=("double", "float"), default="double")
+    p.add_argument("--scalar", choices=("double", "float", "fixed"), default="double")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.set_defaults(func=_cmd_paper)
 
@@ -105,6 +165,27 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time the controller step, the binding and the plant")
     p.add_argument("--quick", action="store_true", help="fewer repetitions")
     p.set_defaults(func=_cmd_bench)
+
+    for name, func, text in (
+            ("pil", _cmd_pil, "build the firmware images, replay the paper's experiment on "
+             "each under qemu-system-arm, compare with the host library (max |du|)"),
+            ("budget", _cmd_budget, "build the Cortex-M images and print instructions per "
+             "step (QEMU -icount), flash and RAM of each image and of the controller")):
+        p = sub.add_parser(name, help=text)
+        p.add_argument("--board", action="append",
+                       choices=("mps2-an386", "mps2-an385", "microbit", "posix"),
+                       help="only this board (repeatable; default: all)")
+        p.add_argument("--scalar", action="append", choices=("float", "fixed"),
+                       help="only this scalar (repeatable; default: all)")
+        p.add_argument("--build-root", default=None,
+                       help="build folders <root>/fw-<image> (default <source>/build)")
+        if name == "pil":
+            p.add_argument("--samples", type=int, default=None,
+                           help="replay only the first N samples (default: all 5600)")
+        else:
+            p.add_argument("--check", action="store_true",
+                           help="exit 1 if a target is missed")
+        p.set_defaults(func=func)
     return parser
 
 

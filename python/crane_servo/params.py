@@ -254,8 +254,9 @@ def _from_dict(cls: type[T], data: Mapping[str, Any]) -> T:
 def save_json(obj: Any, path: str | Path) -> None:
     """Write a parameter dataclass to a JSON file (values plus a ``units`` section)."""
     data = dataclasses.asdict(obj)
-    data_units = {f.name: units(type(getattr(obj, f.name)))
-                  for f in dataclasses.fields(obj) if dataclasses.is_dataclass(getattr(obj, f.name))}
+    data_units: dict[str, Any] = {
+        f.name: units(type(getattr(obj, f.name)))
+        for f in dataclasses.fields(obj) if dataclasses.is_dataclass(getattr(obj, f.name))}
     data_units.update(units(type(obj)))
     Path(path).write_text(json.dumps({"type": type(obj).__name__, "values": data,
                                       "units": data_units}, indent=2) + "\n")

@@ -1,0 +1,28 @@
+"""The command line: design writes its files, paper writes the experiment's outputs."""
+
+from __future__ import annotations
+
+import json
+
+from crane_servo.cli import main
+
+
+def test_design_prints_gains_and_writes_json_and_header(tmp_path, capsys):
+    assert main(["design", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "eig(A-BK)" in out and "0.6200" in out and "0.8800" in out
+    assert json.loads((tmp_path / "gains.json").read_text())["ts"] == 0.01
+    assert "crane_servo_gains_d" in (tmp_path / "crane_servo_gains.h").read_text()
+
+
+def test_paper_prints_the_metric_table_and_writes_the_summary(tmp_path, capsys):
+    assert main(["paper", "--out", str(tmp_path), "--backend", "python", "--no-plots"]) == 0
+    out = capsys.readouterr().out
+    assert "no_swing_control" in out and "lower" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["backend"] == "python" and len(summary["swing_control"]["trips"]) == 4
+
+
+def test_errors_of_the_package_become_exit_code_2(capsys):
+    assert main(["paper", "--out", "/dev/null/x", "--backend", "python", "--scalar", "float"]) == 2
+    assert "double only" in capsys.readouterr().err
