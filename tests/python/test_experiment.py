@@ -79,3 +79,26 @@ def test_outputs_are_written(runs, gains, tmp_path):
     assert trace.columns == TRACE_COLUMNS and len(trace) == 4 * 1400
     for name in ("gains.json", "crane_servo_gains.h", "trace_no_swing_control.csv"):
         assert (out / name).stat().st_size > 0
+
+
+def test_tracking_stays_bounded_with_model_mismatch_and_noise(gains):
+    """Theorem (iii): a bounded model error gives a bounded tracking error.
+
+    The simulated crane carries a 20 % heavier load, 10 % more trolley inertia and 20 % more
+    trolley friction than the controller's model, and its encoders are noisy (0.3 counts rms).
+    """
+    import dataclasses
+
+    from crane_servo.experiment import Scenario, run_scenario
+    from crane_servo.params import paper_crane
+    from crane_servo.plant import PlantOptions
+
+    model = paper_crane()
+    plant = dataclasses.replace(model, mass=0.96, travel=model.travel.scaled(J=1.1, alpha1=1.2,
+                                                                             alpha2=1.2))
+    run = run_scenario(gains, Scenario("mismatch", plant_crane=plant, plant_options=PlantOptions(
+        noise_std=(0.3, 0.3, 0.3), seed=7)))
+    assert run.faults == 0
+    for t in run.trips:
+        assert max(t.max_tracking_error_x_mm, t.max_tracking_error_l_mm) <= 2.0, t
+        assert t.final_error_x_mm <= 0.5 and t.final_error_l_mm <= 0.2, t
