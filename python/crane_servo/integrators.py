@@ -28,9 +28,10 @@ RK4 to first order and let the friction sign chatter):
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from .errors import CraneServoError
@@ -88,7 +89,7 @@ def rk4_fixed(f: Callable[..., tuple[float, ...]], y: Sequence[float], h: float,
     return (y0, y1, y2, y3, y4, y5)
 
 
-def solve_ivp_interval(f: Callable[..., tuple[float, ...]], y: Sequence[float], ts: float, *,
+def solve_ivp_interval(f: Callable[..., tuple[float, ...]], y: ArrayLike, ts: float, *,
                        args: tuple[float, ...] = (), method: str = "DOP853",
                        rtol: float = 1e-10, atol: float = 1e-12) -> np.ndarray:
     """Advance ``y' = f(y)`` over ``[0, ts]`` with :func:`scipy.integrate.solve_ivp`.
@@ -97,7 +98,7 @@ def solve_ivp_interval(f: Callable[..., tuple[float, ...]], y: Sequence[float], 
     ----------
     f : callable
         ``f(y0, ..., y5, *args) -> (dy0, ..., dy5)``, autonomous over the interval.
-    y : sequence of 6 floats
+    y : array_like, shape (6,)
         Initial state.
     ts : float
         Interval length.
@@ -207,7 +208,7 @@ def solve_ivp_segment(f: Callable[..., tuple[float, ...]], y: Sequence[float], t
     if not sol.success:
         raise IntegrationError(f"solve_ivp ({method}) failed: {sol.message}")
     if sol.status == 1:
-        for k, (te, ye) in enumerate(zip(sol.t_events, sol.y_events)):
+        for k, (te, ye) in enumerate(zip(sol.t_events, sol.y_events, strict=True)):
             if len(te):
                 return float(te[0]), ye[0].copy(), k
     return float(sol.t[-1]), sol.y[:, -1].copy(), None

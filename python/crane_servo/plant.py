@@ -98,13 +98,14 @@ integer counts relative to a zero position (``encoder_zero``): ``x`` and ``l`` t
 pulleys (resolution ``2 pi R_p / counts``), ``theta`` through ``2 pi / counts``; optional
 Gaussian noise (std in counts, seeded ``numpy.random.default_rng``) is added before the
 quantizer (``round`` by default, ``floor`` as an option).
-"""
+"""  # noqa: E501 -- the aligned linear system above is one column too wide to wrap
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Literal, NamedTuple, Sequence
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -137,6 +138,15 @@ _RK4_SMOOTH_STEP = 2e-3
 #: before it gives up locating them (a guard against a grazing holding force; never reached
 #: in the tests).
 _MAX_EVENTS = 16
+
+#: A plain-float right-hand side ``f(x, v_x, l, v_l, theta, omega, *args) -> d state / dt``
+#: (the form :mod:`crane_servo.integrators` integrates). Typed with ``...`` because the
+#: callers splat the state (``f(*y, ux, ul)``), which a fixed parameter list cannot express.
+_Rhs = Callable[..., tuple[float, ...]]
+#: The stick-slip holding force ``hold(x, v_x, l, v_l, theta, omega, ux, ul, mx, ml)``.
+_Hold = Callable[..., tuple[float, float]]
+#: An event function of the state: ``g(y) >= 0`` inside the mode.
+_Event = Callable[[Sequence[float]], float]
 
 
 class PlantError(CraneServoError):
@@ -350,7 +360,7 @@ class CranePlant:
 
     # ------------------------------------------------------------------ construction
     @staticmethod
-    def _build_rhs(params: CraneParams, options: PlantOptions):  # noqa: ANN205
+    def _build_rhs(params: CraneParams, options: PlantOptions) -> _Rhs:
         """Return the plain-float ODE right-hand side ``f(x, vx, l, vl, th, om, ux, ul)``."""
         tr, ho = params.travel, params.hoist
         m, g = float(params.mass), float(params.gravity)
@@ -531,7 +541,7 @@ class CranePlant:
         s, c = math.sin(th), math.cos(th)
         bx, bl = (tr.B, ho.B) if o.damping else (0.0, 0.0)
         fx, fl = self.friction_force([x, vx, l, vl, th, om], [ux, ul])
-        A = np.array([[tr.J + tr.c * m * s * s, tr.c * m * s, 0.0],
+        A = np.array([[tr.J + tr.c * m * s * s, tr.c * m * s, 0.0],  # noqa: N806
                       [ho.c * m * s, ho.J + ho.c * m, 0.0],
                       [c, 0.0, l]])
         b = np.array([tr.K * ux - bx * vx + tr.c * m * s * (l * om * om + g * c) - fx,
@@ -653,6 +663,7 @@ class CranePlant:
             raise ConfigError(f"ts must be finite and > 0, got {ts!r}")
         ux, ul = self._limits(u)
         o = self._options
+        end: Sequence[float]
         if self._ss is not None:
             n = max(1, math.ceil(ts / self._rk4_h - 1e-9))
             end = (self._ss.advance_rk4(self._state.tolist(), ts / n, n, ux, ul)
@@ -768,8 +779,8 @@ class _StickSlip:
                 return (0.0, r2 - mcl * s * (r1 - fxs[mx]) / (jx + mcx * s * s))
             return (0.0, 0.0)
 
-        self.flow = flow
-        self.hold = hold
+        self.flow: _Rhs = flow
+        self.hold: _Hold = hold
 
     # ------------------------------------------------------------------ modes
     def classify(self, y: list[float], ux: float, ul: float,
@@ -842,7 +853,7 @@ class _StickSlip:
                 hl if ml == 0 else a1l if ml > 0 else -a2l)
 
     def events(self, mx: int, ml: int, ux: float,
-               ul: float) -> list[tuple[Callable[[Sequence[float]], float], int, int]]:
+               ul: float) -> list[tuple[_Event, int, int]]:
         """Event functions of the mode ``(mx, ml)``: ``(g, axis, hint)``, ``g >= 0`` inside.
 
         A slipping axis: ``g = m v`` (its velocity reaching 0; hint ``2 m``). A stuck,
@@ -850,15 +861,25 @@ class _StickSlip:
         reaching breakaway; hint ``+-1``).
         """
         hold = self.hold
-        out: list[tuple[Callable[[Sequence[float]], float], int, int]] = []
+        out: list[tuple[_Event, int, int]] = []
         for i, m in enumerate((mx, ml)):
             vi = 2 * i + 1
             if m != 0:
-                out.append(((lambda y, vi=vi, m=m: m * y[vi]), i, 2 * m))
+                def stops(y: Sequence[float], vi: int = vi, m: int = m) -> float:
+                    return m * y[vi]
+
+                out.append((stops, i, 2 * m))
             elif not self.locked[i]:
                 pos, neg = self.levels[i]
-                out.append(((lambda y, i=i, pos=pos: pos - hold(*y, ux, ul, mx, ml)[i]), i, 1))
-                out.append(((lambda y, i=i, neg=neg: neg + hold(*y, ux, ul, mx, ml)[i]), i, -1))
+
+                def breaks_pos(y: Sequence[float], i: int = i, pos: float = pos) -> float:
+                    return pos - hold(*y, ux, ul, mx, ml)[i]
+
+                def breaks_neg(y: Sequence[float], i: int = i, neg: float = neg) -> float:
+                    return neg + hold(*y, ux, ul, mx, ml)[i]
+
+                out.append((breaks_pos, i, 1))
+                out.append((breaks_neg, i, -1))
         return out
 
     def _fired(self, y1: Sequence[float], mx: int, ml: int, ux: float, ul: float) -> bool:
@@ -898,6 +919,7 @@ class _StickSlip:
         hints = [0, 0]
         ttol = 1e-9 * h
         mode = None
+        ybest: Sequence[float]
         for _ in range(n):
             left = h
             for _k in range(_MAX_EVENTS):

@@ -19,9 +19,10 @@ other scenarios, Figs. 5-7 use the first run given and say so in their titles.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, cast
 
 import matplotlib
 
@@ -36,8 +37,11 @@ from .design import Gains  # noqa: E402
 from .experiment import Run  # noqa: E402
 from .trips import paper_trips  # noqa: E402
 
-__all__ = ["FIGURES", "TripSpan", "trip_spans", "plot_experiment", "plot_tracking", "plot_estimates", "plot_zoom",
-           "plot_swing", "plot_metrics"]
+if TYPE_CHECKING:
+    from matplotlib.typing import LegendLocType
+
+__all__ = ["FIGURES", "TripSpan", "trip_spans", "plot_experiment", "plot_tracking",
+           "plot_estimates", "plot_zoom", "plot_swing", "plot_metrics"]
 
 #: File names written by :func:`plot_experiment`, in order.
 FIGURES = ("fig5_tracking.png", "fig6_estimates.png", "fig7_zoom.png", "fig8_swing.png",
@@ -189,7 +193,9 @@ def style_axes(ax: Axes, ylabel: str, title: str | None = None, xlabel: str | No
             ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, ncol=ncol,
                       frameon=False, borderaxespad=0.0)
         else:
-            ax.legend(loc=legend_loc, fontsize=8, ncol=ncol, framealpha=0.85)
+            # any matplotlib location string; the stubs type ``loc`` as a Literal
+            ax.legend(loc=cast("LegendLocType", legend_loc), fontsize=8, ncol=ncol,
+                      framealpha=0.85)
 
 
 def time_panels(nrows: int, suptitle: str, spans: Sequence[TripSpan],
@@ -342,7 +348,8 @@ def plot_estimates(name: str, run: Run, gains: Gains, path: Path) -> Path:
             (ax_v, (("v_x", "xhat_vx", "v$_x$", "$\\hat{v}_x$"),
                     ("v_l", "xhat_vl", "v$_l$", "$\\hat{v}_l$")),
              "velocity [m/s]", "(b) velocity estimates")):
-        for (true, est, true_sym, est_sym), color in zip(pairs, (TRAVEL_COLOR, HOIST_COLOR)):
+        for (true, est, true_sym, est_sym), color in zip(pairs, (TRAVEL_COLOR, HOIST_COLOR),
+                                                         strict=True):
             ax.plot(t, tr[true], color=color, label=f"true {true_sym}", **TRUE_FAINT_STYLE)
             ax.plot(t, tr[est], color=color, linewidth=1.0, label=f"estimate {est_sym}")
         style_axes(ax, unit, title)
@@ -391,7 +398,7 @@ def plot_zoom(name: str, run: Run, gains: Gains, path: Path, before: float = 0.5
     ncols = 2 if len(trips) > 1 else 1
     nrows = max(1, math.ceil(len(trips) / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=FIGSIZE, squeeze=False)
-    for i, (ax, (number, rows)) in enumerate(zip(axes.ravel(), trips)):
+    for i, (ax, (number, rows)) in enumerate(zip(axes.ravel(), trips, strict=False)):
         span = spans[number]
         t = rows["t"]
         shown = t >= span.t_final - before
@@ -455,7 +462,7 @@ def plot_swing(runs: Mapping[str, Run], gains: Gains, path: Path) -> Path:
     label_trips(ax_s, spans)
 
     limit = 0.0
-    for i, (ax, name) in enumerate(zip(panels[1:], error_runs), start=1):
+    for i, (ax, name) in enumerate(zip(panels[1:], error_runs, strict=True), start=1):
         tr = runs[name].trace
         e_x, e_l = (tr["x_rm"] - tr["x"]) * 1e3, (tr["l_rm"] - tr["l"]) * 1e3
         ax.plot(tr["t"], e_x, color=TRAVEL_COLOR, linewidth=1.0, label="travel x$_{rm}$ - x")
@@ -497,7 +504,7 @@ def plot_metrics(runs: Mapping[str, Run], gains: Gains, path: Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=FIGSIZE, squeeze=False)
     colors = run_colors(runs)
     width = 0.8 / max(1, len(runs))
-    for ax, (key, ylabel, title) in zip(axes.ravel(), _METRIC_PANELS):
+    for ax, (key, ylabel, title) in zip(axes.ravel(), _METRIC_PANELS, strict=True):
         for i, (name, run) in enumerate(runs.items()):
             trips = [m.trip for m in run.trips]
             values = [getattr(m, key) for m in run.trips]

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -187,11 +186,11 @@ def plan_lspb(distance: float, accel_max: float, speed_max: float, ts: float) ->
 
 def _closed_loop_matrices(axis: AxisConfig, ts: float) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(A - B K, A - L C)`` of one axis (eq 12)."""
-    A = np.array([[1.0, ts], [0.0, axis.a]], dtype=float)
-    B = np.array([[0.0], [axis.b]], dtype=float)
-    C = np.array([[1.0, 0.0]], dtype=float)
-    K = np.array([[axis.k_pos, axis.k_vel]], dtype=float)
-    L = np.array([[axis.l_pos], [axis.l_vel]], dtype=float)
+    A = np.array([[1.0, ts], [0.0, axis.a]], dtype=float)  # noqa: N806
+    B = np.array([[0.0], [axis.b]], dtype=float)  # noqa: N806
+    C = np.array([[1.0, 0.0]], dtype=float)  # noqa: N806
+    K = np.array([[axis.k_pos, axis.k_vel]], dtype=float)  # noqa: N806
+    L = np.array([[axis.l_pos], [axis.l_vel]], dtype=float)  # noqa: N806
     return A - B @ K, A - L @ C
 
 
@@ -442,7 +441,7 @@ class ReferenceController:
             axis.v_hat = 0.0
         self._moving = False
         self._j = 0
-        self._theta_prev: Optional[float] = None
+        self._theta_prev: float | None = None
         self._faults = 0
         self._last_status = Status.OK
         self._x_target = float(x0)
