@@ -39,7 +39,7 @@ set_property(CACHE CRANE_SERVO_BOARD PROPERTY STRINGS posix mps2-an386 mps2-an38
 set(CRANE_SERVO_SCALAR "float" CACHE STRING "Scalar of the controller in the image: float | fixed | double")
 set_property(CACHE CRANE_SERVO_SCALAR PROPERTY STRINGS float fixed double)
 set(CRANE_SERVO_FIXED_TYPE "" CACHE STRING
-    "C++ type for CRANE_SERVO_SCALAR=fixed (empty: crane_servo::Fixed<16>)")
+    "C++ scalar for CRANE_SERVO_SCALAR=fixed (empty: crane_servo::PaperFixed, the per-quantity fixed-point controller)")
 set(CRANE_SERVO_GAINS_HEADER "" CACHE FILEPATH
     "Generated gains header (crane_servo_gains.h); empty: stand-in from the paper's gains")
 set(CRANE_SERVO_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../include" CACHE PATH
@@ -171,12 +171,9 @@ if(CMAKE_CROSSCOMPILING)
     DEPENDS crane_servo_fw crane_servo_ctl_only crane_servo_no_ctl crane_servo_ctl
     COMMENT "arm-none-eabi-size of the images and of the controller library")
 
-  # ctest: no heap / no exception support in the images (nm check of ../cmake or our own).
+  # ctest: no heap / no exception support in the images (the project's nm check).
   enable_testing()
   set(_nm_check "${CMAKE_CURRENT_SOURCE_DIR}/../cmake/check_no_heap.cmake")
-  if(NOT EXISTS "${_nm_check}")
-    set(_nm_check "${CMAKE_CURRENT_SOURCE_DIR}/tools/check_no_heap.cmake")
-  endif()
   foreach(_t crane_servo_fw crane_servo_ctl_only)
     add_test(NAME fw_no_heap_${_t}
              COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:${_t}> -DNM=${ARM_NM} -DREQUIRE=main

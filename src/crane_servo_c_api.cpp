@@ -1,5 +1,6 @@
 // C ABI of crane_servo (include/crane_servo/crane_servo.h): a thin shim over
-// crane_servo::ServoController<S>. One template per call serves the _d and _f entry points.
+// crane_servo::ServoController<S>. One template per call serves the _d, _f and _q (fixed
+// point, crane_servo::PaperFixed) entry points; for _q the templates convert at the edge.
 // Nothing is allocated (placement new into caller storage), nothing throws (built with
 // -fno-exceptions), and every failure is a status plus a static message.
 #include "crane_servo/crane_servo.h"
@@ -22,17 +23,23 @@ struct cs_controller_f {
     cs::ServoController<float> controller;
     std::uint32_t magic;
 };
+struct cs_controller_q {
+    cs::ServoController<cs::PaperFixed> controller;
+    std::uint32_t magic;
+};
 
 namespace {
 
 constexpr std::uint32_t kMagic = 0x43535256U;  // "CSRV"
-constexpr std::size_t kStorageAlign = alignof(cs_controller_d) > alignof(cs_controller_f)
-                                          ? alignof(cs_controller_d)
-                                          : alignof(cs_controller_f);
+constexpr std::size_t max_align(std::size_t a, std::size_t b) { return a > b ? a : b; }
+constexpr std::size_t kStorageAlign =
+    max_align(max_align(alignof(cs_controller_d), alignof(cs_controller_f)),
+              alignof(cs_controller_q));
 
 // No destroy call exists in the ABI: the caller may drop or reuse the storage at any time.
 static_assert(std::is_trivially_destructible<cs_controller_d>::value &&
-                  std::is_trivially_destructible<cs_controller_f>::value,
+                  std::is_trivially_destructible<cs_controller_f>::value &&
+                  std::is_trivially_destructible<cs_controller_q>::value,
               "handles must be trivially destructible");
 
 static_assert(cs::fault::kNonFinite == CS_FAULT_NONFINITE &&
@@ -76,6 +83,7 @@ template <typename S>
 struct Abi;
 template <>
 struct Abi<double> {
+    using Io = double;
     using Handle = cs_controller_d;
     using Config = cs_config_d;
     using AxisConfig = cs_axis_config_d;
@@ -83,14 +91,56 @@ struct Abi<double> {
 };
 template <>
 struct Abi<float> {
+    using Io = float;
     using Handle = cs_controller_f;
     using Config = cs_config_f;
     using AxisConfig = cs_axis_config_f;
     using Signals = cs_signals_f;
 };
 
+template <>
+struct Abi<cs::PaperFixed> {
+    using Io = double;
+    using Handle = cs_controller_q;
+    using Config = cs_config_d;
+    using Signals = cs_signals_d;
+};
+
 template <typename S>
 using HandleOf = typename Abi<S>::Handle;
+template <typename S>
+using IoOf = typename Abi<S>::Io;
+template <typename S>
+constexpr bool kFixedAbi = cs::Numerics<S>::kPerQuantity;
+
+// Edge conversion of one input: false if it is not finite or does not fit Q (q is then the
+// nearest representable value, without counting a saturation event).
+template <typename Q, typename Io>
+bool edge(Io v, Q& q)
+{
+    if constexpr (cs::num::is_fixed<Q>::value) {
+        const double d = static_cast<double>(v);
+        if (!(d == d) || d - d != 0.0) {  // NaN or infinite
+            q = Q::from_raw_unchecked(0);
+            return false;
+        }
+        if (!Q::representable(d)) {
+            q = d > 0.0 ? Q::max() : Q::lowest();
+            return false;
+        }
+        q = Q(d);
+        return true;
+    } else {
+        q = v;
+        return true;
+    }
+}
+
+template <typename Io, typename Q>
+Io out_value(Q v)
+{
+    return static_cast<Io>(cs::num::to_real(v));
+}
 
 template <typename S>
 cs::AxisConfig<S> to_cpp(const typename Abi<S>::AxisConfig& c)
@@ -99,9 +149,32 @@ cs::AxisConfig<S> to_cpp(const typename Abi<S>::AxisConfig& c)
             c.c,      c.alpha1, c.alpha2, c.u_max, c.accel_max, c.speed_max};
 }
 
+template <typename S>
+cs_status to_cpp_uniform(const typename Abi<S>::Config* c, cs::Config<S>& out);
+
 // Converts and validates; on failure the last error says which rule broke.
 template <typename S>
 cs_status to_cpp(const typename Abi<S>::Config* c, cs::Config<S>& out)
+{
+    if constexpr (kFixedAbi<S>) {
+        // The rules in double first (finiteness, ...), then the formats, then the rules again
+        // on the values as rounded to their formats.
+        cs::Config<double> d;
+        const cs_status status = to_cpp<double>(c, d);
+        if (status != CS_OK) return status;
+        const char* bad = cs::convert_config(d, out);
+        if (bad == nullptr) bad = cs::derived_format_violation(out);
+        if (bad != nullptr) return fail(CS_ERR_CONFIG, bad);
+        const cs::ConfigStatus rounded = cs::validate(out);
+        if (rounded != cs::ConfigStatus::kOk) return fail(CS_ERR_CONFIG, cs::message(rounded));
+        return succeed();
+    } else {
+        return to_cpp_uniform<S>(c, out);
+    }
+}
+
+template <typename S>
+cs_status to_cpp_uniform(const typename Abi<S>::Config* c, cs::Config<S>& out)
 {
     if (c == nullptr) return fail(CS_ERR_NULL, "config must not be NULL");
     if (c->enforce_passivity != 0 && c->enforce_passivity != 1) {
@@ -181,16 +254,27 @@ cs_status validate(const typename Abi<S>::Config* config)
 }
 
 template <typename S>
-cs_status reset(HandleOf<S>* h, S x0, S l0)
+cs_status reset(HandleOf<S>* h, IoOf<S> x0, IoOf<S> l0)
 {
+    using Position = typename cs::Numerics<S>::Position;
     const cs_status status = check(h);
     if (status != CS_OK) return status;
-    return to_c(h->controller.reset(x0, l0));
+    Position qx0;
+    Position ql0;
+    const bool fits_x = edge(x0, qx0);
+    const bool fits_l = edge(l0, ql0);
+    if (!fits_x || !fits_l) {
+        if (!h->controller.configured()) return to_c(cs::Status::kNotConfigured);
+        return fail(CS_ERR_MOVE, "x0 and l0 must be finite and fit the position format");
+    }
+    return to_c(h->controller.reset(qx0, ql0));
 }
 
 template <typename S>
-cs_status start_move(HandleOf<S>* h, S x_target, S l_target, cs_hoist_zone zone)
+cs_status start_move(HandleOf<S>* h, IoOf<S> x_target_io, IoOf<S> l_target_io,
+                     cs_hoist_zone zone)
 {
+    using Position = typename cs::Numerics<S>::Position;
     const cs_status status = check(h);
     if (status != CS_OK) return status;
     if (zone != CS_HOIST_ACCELERATING && zone != CS_HOIST_DECELERATING) {
@@ -198,26 +282,50 @@ cs_status start_move(HandleOf<S>* h, S x_target, S l_target, cs_hoist_zone zone)
     }
     const cs::HoistZone cpp_zone = zone == CS_HOIST_DECELERATING ? cs::HoistZone::kDecelerating
                                                                  : cs::HoistZone::kAccelerating;
+    Position x_target;
+    Position l_target;
+    const bool fits_x = edge(x_target_io, x_target);
+    const bool fits_l = edge(l_target_io, l_target);
+    if (!fits_x || !fits_l) {
+        if (h->controller.moving()) return to_c(cs::Status::kBusy);
+        return fail(CS_ERR_MOVE, "targets must be finite and fit the position format");
+    }
     return to_c(h->controller.start_move(x_target, l_target, cpp_zone));
 }
 
 template <typename S>
-cs_status step(HandleOf<S>* h, S y_x, S y_l, S y_theta, S* u)
+cs_status step(HandleOf<S>* h, IoOf<S> y_x, IoOf<S> y_l, IoOf<S> y_theta, IoOf<S>* u)
 {
+    using N = cs::Numerics<S>;
+    using Io = IoOf<S>;
     if (u == nullptr) return fail(CS_ERR_NULL, "u must not be NULL");
-    u[0] = S(0);
-    u[1] = S(0);
+    u[0] = Io(0);
+    u[1] = Io(0);
     const cs_status status = check(h);
     if (status != CS_OK) return status;
-    cs::Axes<S> applied;
-    const cs_status result = to_c(h->controller.step(y_x, y_l, y_theta, applied));
-    u[0] = applied(cs::kTravel);
-    u[1] = applied(cs::kHoist);
+    typename N::Position qx;
+    typename N::Position ql;
+    typename N::Angle qtheta;
+    // A measurement that does not fit its format is refused as the fault it stands for.
+    std::uint32_t faults = 0U;
+    if (!edge(y_x, qx)) faults |= cs::fault::kNonFinite;
+    if (!edge(y_l, ql)) faults |= (y_l == y_l && y_l - y_l == Io(0)) ? cs::fault::kRopeLength
+                                                                     : cs::fault::kNonFinite;
+    if (!edge(y_theta, qtheta)) {
+        faults |= (y_theta == y_theta && y_theta - y_theta == Io(0)) ? cs::fault::kSwingAngle
+                                                                     : cs::fault::kNonFinite;
+    }
+    if (faults != 0U) return to_c(h->controller.reject_measurement(faults, qx, ql, qtheta));
+    cs::Axes<typename N::Voltage> applied;
+    const cs_status result = to_c(h->controller.step(qx, ql, qtheta, applied));
+    u[0] = out_value<Io>(applied(cs::kTravel));
+    u[1] = out_value<Io>(applied(cs::kHoist));
     return result;
 }
 
 template <typename S>
-cs_status step_many(HandleOf<S>* h, const S* y, std::size_t n, S* u, std::size_t* done)
+cs_status step_many(HandleOf<S>* h, const IoOf<S>* y, std::size_t n, IoOf<S>* u,
+                    std::size_t* done)
 {
     if (done != nullptr) *done = 0U;
     if (n > 0U && (y == nullptr || u == nullptr)) {
@@ -234,19 +342,29 @@ cs_status step_many(HandleOf<S>* h, const S* y, std::size_t n, S* u, std::size_t
     return succeed();
 }
 
-template <typename S, std::size_t N>
-void copy(S (&to)[N], const Eigen::Array<S, static_cast<int>(N), 1>& from)
+template <typename Io, typename Q, std::size_t N>
+void copy(Io (&to)[N], const Eigen::Array<Q, static_cast<int>(N), 1>& from)
 {
-    for (std::size_t i = 0U; i < N; ++i) to[i] = from(static_cast<Eigen::Index>(i));
+    for (std::size_t i = 0U; i < N; ++i) {
+        to[i] = out_value<Io>(from(static_cast<Eigen::Index>(i)));
+    }
 }
 
-template <typename S>
-void copy_state(S (&to)[4], const cs::AxesState<S>& from)
+template <typename Io, typename P, typename A>
+void copy(Io (&to)[3], const cs::MeasurementTriple<P, A>& from)
 {
-    to[0] = from.position(cs::kTravel);
-    to[1] = from.velocity(cs::kTravel);
-    to[2] = from.position(cs::kHoist);
-    to[3] = from.velocity(cs::kHoist);
+    to[0] = out_value<Io>(from.x);
+    to[1] = out_value<Io>(from.l);
+    to[2] = out_value<Io>(from.theta);
+}
+
+template <typename Io, typename S>
+void copy_state(Io (&to)[4], const cs::AxesState<S>& from)
+{
+    to[0] = out_value<Io>(from.position(cs::kTravel));
+    to[1] = out_value<Io>(from.velocity(cs::kTravel));
+    to[2] = out_value<Io>(from.position(cs::kHoist));
+    to[3] = out_value<Io>(from.velocity(cs::kHoist));
 }
 
 template <typename S>
@@ -261,7 +379,7 @@ cs_status signals_get(const HandleOf<S>* h, typename Abi<S>::Signals* out)
     out->faults = s.faults;
     out->flags = s.flags;
     copy(out->y, s.y);
-    out->dtheta = s.dtheta;
+    out->dtheta = out_value<IoOf<S>>(s.dtheta);
     copy(out->a_r, s.a_r);
     copy(out->u_c, s.u_c);
     copy_state(out->x_rm, s.reference);
@@ -355,5 +473,37 @@ cs_status cs_step_many_f(cs_controller_f* ctl, const float* y, size_t n, float* 
 {
     return step_many<float>(ctl, y, n, u, done);
 }
+
+size_t cs_storage_size_q(void) { return sizeof(cs_controller_q); }
+cs_status cs_init_q(void* storage, size_t size, const cs_config_d* config, cs_controller_q** out)
+{
+    return init<cs::PaperFixed>(storage, size, config, out);
+}
+cs_status cs_validate_q(const cs_config_d* config) { return validate<cs::PaperFixed>(config); }
+cs_status cs_reset_q(cs_controller_q* ctl, double x0, double l0)
+{
+    return reset<cs::PaperFixed>(ctl, x0, l0);
+}
+cs_status cs_start_move_q(cs_controller_q* ctl, double x_target, double l_target,
+                          cs_hoist_zone zone)
+{
+    return start_move<cs::PaperFixed>(ctl, x_target, l_target, zone);
+}
+cs_status cs_step_q(cs_controller_q* ctl, double y_x, double y_l, double y_theta, double* u)
+{
+    return step<cs::PaperFixed>(ctl, y_x, y_l, y_theta, u);
+}
+cs_status cs_signals_get_q(const cs_controller_q* ctl, cs_signals_d* out)
+{
+    return signals_get<cs::PaperFixed>(ctl, out);
+}
+cs_status cs_step_many_q(cs_controller_q* ctl, const double* y, size_t n, double* u,
+                         size_t* done)
+{
+    return step_many<cs::PaperFixed>(ctl, y, n, u, done);
+}
+
+uint32_t cs_fixed_saturations(void) { return cs::fixed_saturation_count(); }
+void cs_fixed_saturations_reset(void) { cs::reset_fixed_saturation_count(); }
 
 }  // extern "C"

@@ -86,6 +86,65 @@ else()
   message(STATUS "crane_servo: arm-none-eabi toolchain not found, cross-build tests skipped")
 endif()
 
+# ---- Firmware images (firmware_sim/): build each board, nm-check every ELF ---------------------
+# One FIXTURES_SETUP test per image configures and builds firmware_sim with the board's
+# toolchain file into <build>/firmware/<image>; then the project's nm check runs on the
+# application and on the controller-only sizing image (no heap, no exception support; the
+# REQUIREd symbols make sure the right files were checked). The QEMU processor-in-the-loop
+# comparisons and the budget are in pytest (tests/python/test_firmware_pil.py) and
+# `crane-servo budget`.
+set(_fw_images
+  # name            toolchain       board       scalar
+  "an386-float|cortex-m4f|mps2-an386|float"
+  "an385-fixed|cortex-m3|mps2-an385|fixed"
+  "an385-float|cortex-m3|mps2-an385|float"
+  "microbit-fixed|cortex-m0|microbit|fixed")
+set(_fw_required "Reset_Handler;main;_ZN2fw9configureEv")
+if(CRANE_SERVO_ARM_GXX AND CRANE_SERVO_ARM_NM)
+  foreach(_img IN LISTS _fw_images)
+    string(REPLACE "|" ";" _fields "${_img}")
+    list(GET _fields 0 _name)
+    list(GET _fields 1 _toolchain)
+    list(GET _fields 2 _board)
+    list(GET _fields 3 _scalar)
+    set(_dir ${CMAKE_BINARY_DIR}/firmware/${_name})
+    add_test(NAME firmware.${_name}.build
+             COMMAND ${CMAKE_CTEST_COMMAND}
+                     --build-and-test ${PROJECT_SOURCE_DIR}/firmware_sim ${_dir}
+                     --build-generator ${CMAKE_GENERATOR}
+                     --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+                     --build-noclean
+                     --build-options
+                       -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/${_toolchain}.cmake
+                       -DCRANE_SERVO_BOARD=${_board}
+                       -DCRANE_SERVO_SCALAR=${_scalar})
+    set_tests_properties(firmware.${_name}.build PROPERTIES
+      FIXTURES_SETUP firmware_${_name}
+      TIMEOUT 600)
+    foreach(_elf crane_servo_fw crane_servo_ctl_only)
+      add_test(NAME firmware.${_name}.check_no_heap.${_elf}
+               COMMAND ${CMAKE_COMMAND} -DFILE=${_dir}/${_elf}.elf -DNM=${CRANE_SERVO_ARM_NM}
+                       "-DREQUIRE=${_fw_required}" -P ${CRANE_SERVO_CHECK_NO_HEAP})
+      set_tests_properties(firmware.${_name}.check_no_heap.${_elf} PROPERTIES
+        FIXTURES_REQUIRED firmware_${_name})
+    endforeach()
+  endforeach()
+endif()
+
+# The POSIX host build of the same application.
+add_test(NAME firmware.posix-float.build
+         COMMAND ${CMAKE_CTEST_COMMAND}
+                 --build-and-test ${PROJECT_SOURCE_DIR}/firmware_sim
+                                  ${CMAKE_BINARY_DIR}/firmware/posix-float
+                 --build-generator ${CMAKE_GENERATOR}
+                 --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+                 --build-noclean
+                 --build-options
+                   -DCRANE_SERVO_BOARD=posix -DCRANE_SERVO_SCALAR=float
+                   -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER}
+                   -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+set_tests_properties(firmware.posix-float.build PROPERTIES TIMEOUT 600)
+
 # ---- find_package(crane_servo) from an installed tree -----------------------------------------
 set(_prefix ${CMAKE_BINARY_DIR}/find_package_prefix)
 set(_consumer_dir ${CMAKE_BINARY_DIR}/find_package_consumer)

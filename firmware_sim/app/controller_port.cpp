@@ -8,8 +8,8 @@
 #include "crane_servo/servo_controller.hpp"
 #include "crane_servo_gains.h"
 
-/* The gains header (crane_servo.codegen, or tools/gen_default_gains.py as a stand-in) defines
- * the configuration as `crane_servo_gains_d` (cs_config_d) and `crane_servo_gains_f`
+/* The gains header (written by `crane-servo design`; default config/crane_servo_gains.h)
+ * defines the configuration as `crane_servo_gains_d` (cs_config_d) and `crane_servo_gains_f`
  * (cs_config_f), plus CRANE_SERVO_GAINS_TS. The firmware converts crane_servo_gains_d to its
  * scalar once at boot (constant-folded for float: double -> float is what the library's own
  * float configuration does, so the image and the library run the same numbers). */
@@ -31,40 +31,42 @@
 namespace fw {
 namespace {
 
-using crane_servo::lit;
-using Traits = crane_servo::ScalarTraits<Scalar>;
+using Controller = crane_servo::ServoController<Scalar>;
 
 /* The controller: static storage, no heap. */
-crane_servo::ServoController<Scalar> g_controller;
+Controller g_controller;
 
-crane_servo::AxisConfig<Scalar> axis_config(const cs_axis_config_d& a) {
-    crane_servo::AxisConfig<Scalar> c;
-    c.a = lit<Scalar>(a.a);
-    c.b = lit<Scalar>(a.b);
-    c.bd = lit<Scalar>(a.bd);
-    c.k_pos = lit<Scalar>(a.k_pos);
-    c.k_vel = lit<Scalar>(a.k_vel);
-    c.l_pos = lit<Scalar>(a.l_pos);
-    c.l_vel = lit<Scalar>(a.l_vel);
-    c.c = lit<Scalar>(a.c);
-    c.alpha1 = lit<Scalar>(a.alpha1);
-    c.alpha2 = lit<Scalar>(a.alpha2);
-    c.u_max = lit<Scalar>(a.u_max);
-    c.accel_max = lit<Scalar>(a.accel_max);
-    c.speed_max = lit<Scalar>(a.speed_max);
+/* The header's double configuration as Config<double>; convert_config() then gives every field
+ * its type in Config<Scalar> (one rounding each: for float exactly the library's own double ->
+ * float conversion; for fixed point the field's Q format, refused if a value does not fit). */
+crane_servo::AxisConfig<double> axis_config(const cs_axis_config_d& a) {
+    crane_servo::AxisConfig<double> c;
+    c.a = a.a;
+    c.b = a.b;
+    c.bd = a.bd;
+    c.k_pos = a.k_pos;
+    c.k_vel = a.k_vel;
+    c.l_pos = a.l_pos;
+    c.l_vel = a.l_vel;
+    c.c = a.c;
+    c.alpha1 = a.alpha1;
+    c.alpha2 = a.alpha2;
+    c.u_max = a.u_max;
+    c.accel_max = a.accel_max;
+    c.speed_max = a.speed_max;
     return c;
 }
 
-crane_servo::Config<Scalar> gains_config() {
+crane_servo::Config<double> gains_config() {
     const cs_config_d& g = crane_servo_gains_d;
-    crane_servo::Config<Scalar> c;
-    c.ts = lit<Scalar>(g.ts);
-    c.mass = lit<Scalar>(g.mass);
-    c.gravity = lit<Scalar>(g.gravity);
-    c.k_theta = lit<Scalar>(g.k_theta);
-    c.rope_min = lit<Scalar>(g.rope_min);
-    c.rope_max = lit<Scalar>(g.rope_max);
-    c.swing_limit = lit<Scalar>(g.swing_limit);
+    crane_servo::Config<double> c;
+    c.ts = g.ts;
+    c.mass = g.mass;
+    c.gravity = g.gravity;
+    c.k_theta = g.k_theta;
+    c.rope_min = g.rope_min;
+    c.rope_max = g.rope_max;
+    c.swing_limit = g.swing_limit;
     c.n_final = g.n_final;
     c.n_correction = g.n_correction;
     c.enforce_passivity = g.enforce_passivity != 0;
@@ -90,27 +92,46 @@ int to_cs_status(crane_servo::Status s) {
     return 4;
 }
 
+/* Configuration-time arithmetic of a quantity (double for fixed point) and back. */
+template <typename Q>
+Q from_real(double v) {
+    return crane_servo::num::from_real<Q>(v);
+}
+
+constexpr double kCountResolution[3] = {CRANE_SERVO_GAINS_ENCODER_X_M_PER_COUNT,
+                                        CRANE_SERVO_GAINS_ENCODER_L_M_PER_COUNT,
+                                        CRANE_SERVO_GAINS_ENCODER_THETA_RAD_PER_COUNT};
+
 }  // namespace
 
+/* A configuration value that does not fit its fixed-point format: 1 + this code. */
+constexpr int kConvertRefused = 200;
+
 int configure() {
-    const crane_servo::ConfigStatus s = g_controller.configure(gains_config());
+    crane_servo::Config<Scalar> c;
+    if (crane_servo::convert_config(gains_config(), c) != nullptr) {
+        return 1 + kConvertRefused;
+    }
+    const crane_servo::ConfigStatus s = g_controller.configure(c);
     return s == crane_servo::ConfigStatus::kOk ? 0 : 1 + static_cast<int>(s);
 }
 
 const char* configure_message(int code) {
-    return code == 0 ? "" : crane_servo::message(static_cast<crane_servo::ConfigStatus>(code - 1));
+    if (code == 0) return "";
+    if (code == 1 + kConvertRefused) return "a configuration value does not fit its fixed-point format";
+    return crane_servo::message(static_cast<crane_servo::ConfigStatus>(code - 1));
 }
 
-int reset(Scalar x0, Scalar l0) { return to_cs_status(g_controller.reset(x0, l0)); }
+int reset(Position x0, Position l0) { return to_cs_status(g_controller.reset(x0, l0)); }
 
-int start_move(Scalar x_target, Scalar l_target, std::uint32_t hoist_zone) {
+int start_move(Position x_target, Position l_target, std::uint32_t hoist_zone) {
     const auto zone = hoist_zone == 1u ? crane_servo::HoistZone::kDecelerating
                                        : crane_servo::HoistZone::kAccelerating;
     return to_cs_status(g_controller.start_move(x_target, l_target, zone));
 }
 
-int step(Scalar y_x, Scalar y_l, Scalar y_theta, Scalar u[2]) {
-    crane_servo::Axes<Scalar> out;
+int step(Position y_x, Position y_l, Angle y_theta, Voltage u[2]) {
+    crane_servo::Axes<Voltage> out;
     const crane_servo::Status s = g_controller.step(y_x, y_l, y_theta, out);
     u[0] = out(0);
     u[1] = out(1);
@@ -120,7 +141,7 @@ int step(Scalar y_x, Scalar y_l, Scalar y_theta, Scalar u[2]) {
 bool moving() { return g_controller.moving(); }
 
 StepInfo last_step_info() {
-    const crane_servo::Signals<Scalar>& s = g_controller.signals();
+    const auto& s = g_controller.signals();
     StepInfo info;
     info.status = g_controller.faulted() ? 7u : 0u;
     info.faults = static_cast<std::uint8_t>(s.faults);
@@ -129,16 +150,24 @@ StepInfo last_step_info() {
     return info;
 }
 
-Scalar from_float(float v) { return Traits::from_double(static_cast<double>(v)); }
+Position position_from_float(float v) { return from_real<Position>(static_cast<double>(v)); }
 
-float to_float(Scalar v) { return static_cast<float>(Traits::to_double(v)); }
+Angle angle_from_float(float v) { return from_real<Angle>(static_cast<double>(v)); }
 
-Scalar from_counts(std::int32_t counts, int axis) {
-    static const Scalar kResolution[3] = {lit<Scalar>(CRANE_SERVO_GAINS_ENCODER_X_M_PER_COUNT),
-                                          lit<Scalar>(CRANE_SERVO_GAINS_ENCODER_L_M_PER_COUNT),
-                                          lit<Scalar>(CRANE_SERVO_GAINS_ENCODER_THETA_RAD_PER_COUNT)};
-    return Traits::from_count(static_cast<std::uint32_t>(counts < 0 ? -counts : counts)) *
-           (counts < 0 ? -kResolution[axis] : kResolution[axis]);
+float to_float(Voltage v) { return static_cast<float>(crane_servo::num::to_real(v)); }
+
+/* Live mode only (not in the replay path). In double for fixed point (soft-float on M0/M3,
+ * a few hundred cycles per sample); float images stay in float. */
+Position position_from_counts(std::int32_t counts, int axis) {
+    using R = crane_servo::num::real_t<Position>;
+    return from_real<Position>(static_cast<double>(static_cast<R>(counts) *
+                                                   static_cast<R>(kCountResolution[axis])));
+}
+
+Angle angle_from_counts(std::int32_t counts) {
+    using R = crane_servo::num::real_t<Angle>;
+    return from_real<Angle>(static_cast<double>(static_cast<R>(counts) *
+                                                static_cast<R>(kCountResolution[2])));
 }
 
 std::uint32_t sample_time_us() {

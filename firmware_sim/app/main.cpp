@@ -47,9 +47,14 @@ enum ExitStatus : int {
 
 /* Static buffers: one block of samples in, one block of records out. */
 cs_replay_sample g_in[CRANE_SERVO_FW_BLOCK];
-fw::Scalar g_y[CRANE_SERVO_FW_BLOCK][3];
-fw::Scalar g_u[CRANE_SERVO_FW_BLOCK][2];
+struct Measurement {
+    fw::Position x, l;
+    fw::Angle theta;
+};
+Measurement g_y[CRANE_SERVO_FW_BLOCK];
+fw::Voltage g_u[CRANE_SERVO_FW_BLOCK][2];
 cs_replay_out_record g_out[CRANE_SERVO_FW_BLOCK];
+bool g_nonfinite[CRANE_SERVO_FW_BLOCK]; /* fixed point: sample had a NaN/inf measurement */
 cs_replay_move g_moves[CS_REPLAY_MAX_MOVES];
 
 /* Calibration: a counted loop whose body is exactly kCalibBody instructions (98 nops,
@@ -100,7 +105,7 @@ int run_replay() {
         hal_log("replay: short move list\n");
         return kExitFormat;
     }
-    if (fw::reset(fw::from_float(h.x0), fw::from_float(h.l0)) != 0) {
+    if (fw::reset(fw::position_from_float(h.x0), fw::position_from_float(h.l0)) != 0) {
         hal_log("replay: reset refused\n");
         return kExitReset;
     }
@@ -133,8 +138,20 @@ int run_replay() {
             break;
         }
         for (uint32_t k = 0; k < n; ++k) {
-            for (int i = 0; i < 3; ++i) {
-                g_y[k][i] = fw::from_float(g_in[k].y[i]);
+            const float* y = g_in[k].y;
+            const bool finite = __builtin_isfinite(y[0]) && __builtin_isfinite(y[1]) &&
+                                __builtin_isfinite(y[2]);
+            g_y[k].x = fw::position_from_float(y[0]);
+            g_y[k].l = fw::position_from_float(y[1]);
+            g_y[k].theta = fw::angle_from_float(y[2]);
+            /* A fixed-point scalar has no NaN: a non-finite measurement would become a
+             * number. It is handed to the controller as rope length 0 instead, which the
+             * controller refuses (CS_FAULT_ROPE_LENGTH) and latches like any measurement
+             * fault; the record also carries CS_FAULT_NONFINITE. IEEE scalars pass the value
+             * through and the controller's own check reports it. */
+            g_nonfinite[k] = !fw::kScalarIsIeee && !finite;
+            if (g_nonfinite[k]) {
+                g_y[k].l = fw::position_from_float(0.0f);
             }
         }
         /* Steps of the block; a move starts between timed runs, never inside one. The timed
@@ -145,13 +162,14 @@ int run_replay() {
             int move_status = 0;
             if (!fw::moving() && next_move < h.n_moves) {
                 const cs_replay_move& m = g_moves[next_move++];
-                move_status = fw::start_move(fw::from_float(m.x_target), fw::from_float(m.l_target),
+                move_status = fw::start_move(fw::position_from_float(m.x_target),
+                                             fw::position_from_float(m.l_target),
                                              m.hoist_zone);
             }
             const uint32_t first = k;
             const uint32_t t0 = hal_cycle_counter();
             for (; k < n; ++k) {
-                const int s = fw::step(g_y[k][0], g_y[k][1], g_y[k][2], g_u[k]);
+                const int s = fw::step(g_y[k].x, g_y[k].l, g_y[k].theta, g_u[k]);
                 const fw::StepInfo info = fw::last_step_info();
                 g_out[k].status = static_cast<uint8_t>(s);
                 g_out[k].faults = info.faults;
@@ -179,6 +197,9 @@ int run_replay() {
         for (k = 0; k < n; ++k) {
             g_out[k].u[0] = fw::to_float(g_u[k][0]);
             g_out[k].u[1] = fw::to_float(g_u[k][1]);
+            if (g_nonfinite[k]) {
+                g_out[k].faults |= 1u; /* CS_FAULT_NONFINITE */
+            }
             if (g_out[k].status == 7u && t.first_fault == 0xFFFFFFFFu) {
                 t.first_fault = done + k;
                 safe_state(g_out[k].faults);
@@ -225,11 +246,10 @@ int run_replay() {
 /* Live mode: the control loop at Ts. */
 int run_live() {
     int32_t counts[3];
-    fw::Scalar y[3];
-    fw::Scalar u[2];
+    fw::Voltage u[2];
     float volts[2];
     hal_read_encoders(counts);
-    if (fw::reset(fw::from_counts(counts[0], 0), fw::from_counts(counts[1], 1)) != 0) {
+    if (fw::reset(fw::position_from_counts(counts[0], 0), fw::position_from_counts(counts[1], 1)) != 0) {
         safe_state(0x80u);
         return kExitReset;
     }
@@ -248,10 +268,8 @@ int run_live() {
             safe_state(faults);
             continue;
         }
-        for (int i = 0; i < 3; ++i) {
-            y[i] = fw::from_counts(counts[i], i);
-        }
-        if (fw::step(y[0], y[1], y[2], u) != 0) {
+        if (fw::step(fw::position_from_counts(counts[0], 0), fw::position_from_counts(counts[1], 1),
+                     fw::angle_from_counts(counts[2]), u) != 0) {
             faults = fw::last_step_info().faults | 0x100u;
             safe_state(faults);
             continue;
@@ -276,6 +294,8 @@ int main(int argc, char** argv) {
     hal_log(hal_board_name());
     hal_log(" scalar=");
     hal_log(fw::kScalarName);
+    hal_log(" type=");
+    hal_log(fw::kScalarType);
     hal_log("\n");
 
     const int cfg = fw::configure();

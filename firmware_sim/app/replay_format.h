@@ -2,7 +2,7 @@
  * The replay (processor-in-the-loop) stream format: what the harness sends the firmware and
  * what the firmware sends back. All integers and floats little-endian, IEEE-754 binary32,
  * structures packed as written (every field is 4 bytes, so there is no padding); the Python
- * side (firmware_sim/pil.py) reads and writes the same layout with numpy dtypes.
+ * side (python/crane_servo/pil.py) reads and writes the same layout with numpy dtypes.
  *
  * Input file (measurements):
  *   cs_replay_in_header            32 bytes

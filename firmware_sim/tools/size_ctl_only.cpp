@@ -19,11 +19,12 @@ int main(int argc, char** argv) {
     hal_init(argc, argv);
 #if CRANE_SERVO_FW_WITH_CONTROLLER
     if (fw::configure() != 0) return 2;
-    fw::reset(fw::from_float(g_in[0]), fw::from_float(g_in[1]));
-    fw::start_move(fw::from_float(0.5f), fw::from_float(0.05f), 0u);
-    fw::Scalar u[2];
+    fw::reset(fw::position_from_float(g_in[0]), fw::position_from_float(g_in[1]));
+    fw::start_move(fw::position_from_float(0.5f), fw::position_from_float(0.05f), 0u);
+    fw::Voltage u[2];
     for (int k = 0; k < 10; ++k) {
-        fw::step(fw::from_float(g_in[0]), fw::from_float(g_in[1]), fw::from_float(g_in[2]), u);
+        fw::step(fw::position_from_float(g_in[0]), fw::position_from_float(g_in[1]),
+                 fw::angle_from_float(g_in[2]), u);
         g_out[0] = fw::to_float(u[0]);
         g_out[1] = fw::to_float(u[1]);
     }

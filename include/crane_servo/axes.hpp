@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include "crane_servo/numerics.hpp"
+
 namespace crane_servo {
 
 template <typename S>
@@ -14,11 +16,14 @@ using Axes = Eigen::Array<S, 2, 1>;
 constexpr int kTravel = 0;
 constexpr int kHoist = 1;
 
-// Position and velocity of both axes, e.g. the reference model or the estimate.
+// Position and velocity of both axes, e.g. the reference model or the estimate (the quantity
+// types of Numerics<S>; both S for double and float).
 template <typename S>
 struct AxesState {
-    Axes<S> position{Axes<S>::Zero()};
-    Axes<S> velocity{Axes<S>::Zero()};
+    using Position = typename Numerics<S>::Position;
+    using Velocity = typename Numerics<S>::Velocity;
+    Axes<Position> position{Axes<Position>::Zero()};
+    Axes<Velocity> velocity{Axes<Velocity>::Zero()};
 };
 
 }  // namespace crane_servo

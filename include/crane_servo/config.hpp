@@ -5,39 +5,44 @@
 #define CRANE_SERVO_CONFIG_HPP
 
 #include <cstdint>
+#include <type_traits>
 
 #include <Eigen/Core>
 
+#include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
 
 namespace crane_servo {
 
+// Field types are the quantity types of Numerics<S> (all S for double and float).
 template <typename S>
 struct AxisConfig {
-    S a{};          // exp(-B Ts / J)                      (eq 9-12)
-    S b{};          // K (1 - a) / B       [m/s per V]
-    S bd{};         // (1 - a) / B         [m/s per unit force]
-    S k_pos{};      // state feedback      (eq 13)
-    S k_vel{};
-    S l_pos{};      // predictor observer  (eq 16)
-    S l_vel{};
-    S c{};          // r_g * R_p, scales crane forces into eqs 7-8
-    S alpha1{};     // Coulomb friction    (eq 17)
-    S alpha2{};
-    S u_max{};      // voltage limit [V]
-    S accel_max{};  // trajectory limits
-    S speed_max{};
+    using N = Numerics<S>;
+    typename N::ModelA a{};            // exp(-B Ts / J)                      (eq 9-12)
+    typename N::ModelB b{};            // K (1 - a) / B       [m/s per V]
+    typename N::ModelBd bd{};          // (1 - a) / B         [m/s per unit force]
+    typename N::GainPos k_pos{};       // state feedback      (eq 13)
+    typename N::GainVel k_vel{};
+    typename N::ObserverPos l_pos{};   // predictor observer  (eq 16)
+    typename N::ObserverVel l_vel{};
+    typename N::ForceScale c{};        // r_g * R_p, scales crane forces into eqs 7-8
+    typename N::Force alpha1{};        // Coulomb friction    (eq 17)
+    typename N::Force alpha2{};
+    typename N::Voltage u_max{};       // voltage limit [V]
+    typename N::Acceleration accel_max{};  // trajectory limits
+    typename N::Velocity speed_max{};
 };
 
 template <typename S>
 struct Config {
-    S ts{};
-    S mass{};
-    S gravity{};
-    S k_theta{};
-    S rope_min{};
-    S rope_max{};
-    S swing_limit{};
+    using N = Numerics<S>;
+    typename N::Time ts{};
+    typename N::Mass mass{};
+    typename N::SpecificForce gravity{};
+    typename N::KTheta k_theta{};
+    typename N::Position rope_min{};
+    typename N::Position rope_max{};
+    typename N::Angle swing_limit{};
     std::uint32_t n_final{};       // t_f in samples
     std::uint32_t n_correction{};  // t_p in samples, even
     bool enforce_passivity{true};  // theorem condition iv
@@ -90,6 +95,7 @@ enum class ConfigStatus : std::uint8_t {
     kHoistSpeedLimit,
     kHoistClosedLoop,
     kHoistObserver,
+    kFixedFormat,  // fixed point: a derived coefficient does not fit its format
 };
 
 constexpr ConfigStatus axis_status(ConfigStatus first, AxisRule rule)
@@ -141,6 +147,8 @@ constexpr const char* message(ConfigStatus status)
         return "hoist: eigenvalues of A - B K must be strictly inside the unit circle";
     case ConfigStatus::kHoistObserver:
         return "hoist: eigenvalues of A - L C must be strictly inside the unit circle";
+    case ConfigStatus::kFixedFormat:
+        return "a coefficient derived from the configuration does not fit its fixed-point format";
     }
     return "unknown configuration status";
 }
@@ -207,11 +215,9 @@ ConfigStatus validate_axis(const AxisConfig<S>& axis, S ts, ConfigStatus first)
     return ConfigStatus::kOk;
 }
 
-}  // namespace detail
-
-// Every rule of docs/algorithm.md "Configuration"; the first broken rule is reported.
+// Every rule of docs/algorithm.md "Configuration" in the scalar S itself.
 template <typename S>
-ConfigStatus validate(const Config<S>& c)
+ConfigStatus validate_uniform(const Config<S>& c)
 {
     using T = ScalarTraits<S>;
     const S scalars[] = {c.ts, c.mass, c.gravity, c.k_theta, c.rope_min, c.rope_max,
@@ -247,6 +253,130 @@ ConfigStatus validate(const Config<S>& c)
     const ConfigStatus travel = detail::validate_axis(c.travel, c.ts, ConfigStatus::kTravelModelA);
     if (travel != ConfigStatus::kOk) return travel;
     return detail::validate_axis(c.hoist, c.ts, ConfigStatus::kHoistModelA);
+}
+
+}  // namespace detail
+
+// ---- Conversions between configurations of different scalars ----------------------------------
+
+// Converts every value to the field types of Config<To> (one rounding each). Returns nullptr on
+// success, else a message naming the first field whose value does not fit its format (fixed
+// point only; `out` is then partly written). Finiteness and the rules are validate()'s job.
+template <typename To, typename From>
+const char* convert_config(const Config<From>& in, Config<To>& out)
+{
+    const char* bad = nullptr;
+    const auto put = [&bad](auto& to, auto from, const char* message) {
+        using Q = std::decay_t<decltype(to)>;
+        if (bad != nullptr) return;
+        const double v = static_cast<double>(num::to_real(from));
+        if (!num::fits<Q>(v)) {
+            bad = message;
+            return;
+        }
+        to = num::from_real<Q>(num::to_real(from));
+    };
+#define CRANE_SERVO_PUT(field) \
+    put(out.field, in.field, "configuration value " #field " does not fit its fixed-point format")
+    CRANE_SERVO_PUT(ts);
+    CRANE_SERVO_PUT(mass);
+    CRANE_SERVO_PUT(gravity);
+    CRANE_SERVO_PUT(k_theta);
+    CRANE_SERVO_PUT(rope_min);
+    CRANE_SERVO_PUT(rope_max);
+    CRANE_SERVO_PUT(swing_limit);
+    CRANE_SERVO_PUT(travel.a);
+    CRANE_SERVO_PUT(travel.b);
+    CRANE_SERVO_PUT(travel.bd);
+    CRANE_SERVO_PUT(travel.k_pos);
+    CRANE_SERVO_PUT(travel.k_vel);
+    CRANE_SERVO_PUT(travel.l_pos);
+    CRANE_SERVO_PUT(travel.l_vel);
+    CRANE_SERVO_PUT(travel.c);
+    CRANE_SERVO_PUT(travel.alpha1);
+    CRANE_SERVO_PUT(travel.alpha2);
+    CRANE_SERVO_PUT(travel.u_max);
+    CRANE_SERVO_PUT(travel.accel_max);
+    CRANE_SERVO_PUT(travel.speed_max);
+    CRANE_SERVO_PUT(hoist.a);
+    CRANE_SERVO_PUT(hoist.b);
+    CRANE_SERVO_PUT(hoist.bd);
+    CRANE_SERVO_PUT(hoist.k_pos);
+    CRANE_SERVO_PUT(hoist.k_vel);
+    CRANE_SERVO_PUT(hoist.l_pos);
+    CRANE_SERVO_PUT(hoist.l_vel);
+    CRANE_SERVO_PUT(hoist.c);
+    CRANE_SERVO_PUT(hoist.alpha1);
+    CRANE_SERVO_PUT(hoist.alpha2);
+    CRANE_SERVO_PUT(hoist.u_max);
+    CRANE_SERVO_PUT(hoist.accel_max);
+    CRANE_SERVO_PUT(hoist.speed_max);
+#undef CRANE_SERVO_PUT
+    out.n_final = in.n_final;
+    out.n_correction = in.n_correction;
+    out.enforce_passivity = in.enforce_passivity;
+    return bad;
+}
+
+// The exact values of a configuration in the arithmetic of configuration time.
+template <typename S>
+Config<typename Numerics<S>::Real> to_real_config(const Config<S>& c)
+{
+    Config<typename Numerics<S>::Real> r;
+    convert_config(c, r);  // cannot fail: the target is an IEEE type
+    return r;
+}
+
+// Coefficients the controller derives at configuration time that must fit their formats (fixed
+// point): nullptr if all do, else a message naming the first that does not.
+template <typename S>
+const char* derived_format_violation(const Config<S>& config)
+{
+    using N = Numerics<S>;
+    if constexpr (!N::kPerQuantity) {
+        (void)config;
+        return nullptr;
+    } else {
+        const Config<double> c = to_real_config(config);
+        const AxisConfig<double>* axes[2] = {&c.travel, &c.hoist};
+        for (const AxisConfig<double>* a : axes) {
+            if (!num::fits<typename N::FfPhi>((1.0 - a->a) / a->b)) {
+                return "derived coefficient phi = (1 - a)/b does not fit its fixed-point format";
+            }
+            if (!num::fits<typename N::FfGamma>(c.ts / a->b)) {
+                return "derived coefficient gamma = Ts/b does not fit its fixed-point format";
+            }
+            if (!num::fits<typename N::FfLambda>(a->bd / a->b)) {
+                return "derived coefficient lambda = bd/b does not fit its fixed-point format";
+            }
+            if (!num::fits<typename N::MassC>(a->c * c.mass)) {
+                return "derived coefficient c * mass does not fit its fixed-point format";
+            }
+        }
+        if (!num::fits<typename N::InvTime>(1.0 / c.ts)) {
+            return "derived coefficient 1/ts does not fit its fixed-point format";
+        }
+        if (!num::fits<typename N::InvTime>(1.0 / (static_cast<double>(c.n_correction / 2U) * c.ts))) {
+            return "derived coefficient 1/(n_correction/2 * ts) does not fit its fixed-point format";
+        }
+        return nullptr;
+    }
+}
+
+// Every rule of docs/algorithm.md "Configuration"; the first broken rule is reported. With a
+// per-quantity fixed-point S the rules are checked in double on the exact values held, and
+// the coefficients derived from them must fit their formats (ConfigStatus::kFixedFormat).
+template <typename S>
+ConfigStatus validate(const Config<S>& c)
+{
+    if constexpr (Numerics<S>::kPerQuantity) {
+        const ConfigStatus status = detail::validate_uniform(to_real_config(c));
+        if (status != ConfigStatus::kOk) return status;
+        return derived_format_violation(c) == nullptr ? ConfigStatus::kOk
+                                                      : ConfigStatus::kFixedFormat;
+    } else {
+        return detail::validate_uniform(c);
+    }
 }
 
 }  // namespace crane_servo

@@ -228,6 +228,32 @@ CS_API cs_status cs_step_f(cs_controller_f* ctl, float y_x, float y_l, float y_t
 CS_API cs_status cs_signals_get_f(const cs_controller_f* ctl, cs_signals_f* out);
 CS_API cs_status cs_step_many_f(cs_controller_f* ctl, const float* y, size_t n, float* u,
                                 size_t* done);
+
+/* Fixed point (_q): crane_servo::ServoController<crane_servo::PaperFixed>, every quantity in
+ * its own Q format (crane_servo/fixed_formats_paper.hpp), integer-only steps. The interface is
+ * double: the configuration is converted at init (a value, or a coefficient derived from it,
+ * that does not fit its format is CS_ERR_CONFIG naming it), measurements and targets at the
+ * edge, signals back to double. A measurement outside its format is a fault, never a silent
+ * saturation: x -> CS_FAULT_NONFINITE, l -> CS_FAULT_ROPE_LENGTH, theta ->
+ * CS_FAULT_SWING_ANGLE (NaN/inf -> CS_FAULT_NONFINITE). Reset positions and targets outside
+ * the position format are CS_ERR_MOVE. */
+typedef struct cs_controller_q cs_controller_q;
+CS_API size_t cs_storage_size_q(void);
+CS_API cs_status cs_init_q(void* storage, size_t size, const cs_config_d* config,
+                           cs_controller_q** out);
+CS_API cs_status cs_validate_q(const cs_config_d* config);
+CS_API cs_status cs_reset_q(cs_controller_q* ctl, double x0, double l0);
+CS_API cs_status cs_start_move_q(cs_controller_q* ctl, double x_target, double l_target,
+                                 cs_hoist_zone zone);
+CS_API cs_status cs_step_q(cs_controller_q* ctl, double y_x, double y_l, double y_theta,
+                           double* u);
+CS_API cs_status cs_signals_get_q(const cs_controller_q* ctl, cs_signals_d* out);
+CS_API cs_status cs_step_many_q(cs_controller_q* ctl, const double* y, size_t n, double* u,
+                                size_t* done);
+/* Saturation events of the fixed-point arithmetic since the last reset (process-wide, not
+ * thread-safe; sticky at UINT32_MAX). 0 after a run means no intermediate saturated. */
+CS_API uint32_t cs_fixed_saturations(void);
+CS_API void cs_fixed_saturations_reset(void);
 /* cffi:end */
 
 #ifdef __cplusplus

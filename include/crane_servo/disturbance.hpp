@@ -6,49 +6,73 @@
 #define CRANE_SERVO_DISTURBANCE_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
 
 namespace crane_servo {
 
 template <typename S>
 class ComputedDisturbance {
+    using N = Numerics<S>;
+    using R = typename N::Real;
+    using Position = typename N::Position;
+    using Velocity = typename N::Velocity;
+    using Acceleration = typename N::Acceleration;
+    using AngleRate = typename N::AngleRate;
+    using AngleRate2 = typename N::AngleRate2;
+    using Trig = typename N::Trig;
+    using SpecificForce = typename N::SpecificForce;
+    using Force = typename N::Force;
+    using MassC = typename N::MassC;
+
 public:
     struct Parameters {
-        Axes<S> c{Axes<S>::Zero()};       // r_g R_p per axis
-        Axes<S> alpha1{Axes<S>::Zero()};  // friction, positive motion
-        Axes<S> alpha2{Axes<S>::Zero()};  // friction, negative motion
-        S mass{};
-        S gravity{};
+        Axes<typename N::ForceScale> c{Axes<typename N::ForceScale>::Zero()};  // r_g R_p
+        Axes<Force> alpha1{Axes<Force>::Zero()};  // friction, positive motion
+        Axes<Force> alpha2{Axes<Force>::Zero()};  // friction, negative motion
+        typename N::Mass mass{};
+        SpecificForce gravity{};
     };
 
     // Swing measurement of one step, shared by both axes.
     struct Swing {
-        S rope;      // measured rope length y_l
-        S sin;       // sin(y_theta)
-        S cos;       // cos(y_theta)
-        S rate;      // dtheta
+        Position rope;    // measured rope length y_l
+        Trig sin;         // sin(y_theta)
+        Trig cos;         // cos(y_theta)
+        AngleRate rate;   // dtheta
     };
 
     void configure(const Parameters& p)
     {
-        cm_ = p.c * p.mass;
+        cm_ = num::from_real<MassC>(Axes<R>(num::to_real(p.c) * num::to_real(p.mass)));
         alpha1_ = p.alpha1;
         alpha2_ = p.alpha2;
         gravity_ = p.gravity;
     }
 
     // u_c: command accelerations; v_ref: reference velocity at the end of the sample.
-    Axes<S> update(const Axes<S>& u_c, const Swing& w, const Axes<S>& v_ref) const
+    Axes<Force> update(const Axes<Acceleration>& u_c, const Swing& w,
+                       const Axes<Velocity>& v_ref) const
     {
-        const S u_cx = u_c(kTravel);
-        const S u_cl = u_c(kHoist);
-        const S rate2 = w.rate * w.rate;
-        Axes<S> fd;
-        fd(kTravel) = cm_(kTravel) * (w.sin * w.sin * u_cx + w.sin * u_cl -
-                                      w.rope * w.sin * rate2 - gravity_ * w.cos * w.sin) +
-                      coulomb(v_ref(kTravel), kTravel);
-        fd(kHoist) = cm_(kHoist) * (u_cl + w.sin * u_cx - w.rope * rate2 - gravity_ * w.cos) +
-                     coulomb(v_ref(kHoist), kHoist);
+        const Acceleration u_cx = u_c(kTravel);
+        const Acceleration u_cl = u_c(kHoist);
+        const AngleRate2 rate2 = num::mul<AngleRate2>(w.rate, w.rate);
+        // The terms shared by both axes (each rounded once to SpecificForce).
+        const SpecificForce s_ucx = num::mul<SpecificForce>(w.sin, u_cx);
+        const SpecificForce s_ucl = num::mul<SpecificForce>(w.sin, u_cl);
+        const SpecificForce g_cos = num::mul<SpecificForce>(gravity_, w.cos);
+        Axes<Force> fd;
+        fd(kTravel) =
+            num::mul<Force>(cm_(kTravel),
+                            SpecificForce(num::mul<SpecificForce>(num::mul<Trig>(w.sin, w.sin), u_cx) +
+                                          s_ucl -
+                                          num::mul<SpecificForce>(num::mul<Position>(w.rope, w.sin), rate2) -
+                                          num::mul<SpecificForce>(g_cos, w.sin))) +
+            coulomb(v_ref(kTravel), kTravel);
+        fd(kHoist) =
+            num::mul<Force>(cm_(kHoist),
+                            SpecificForce(num::cast<SpecificForce>(u_cl) + s_ucx - num::mul<SpecificForce>(w.rope, rate2) - g_cos)) +
+            coulomb(v_ref(kHoist), kHoist);
         return fd;
     }
 
@@ -58,19 +82,19 @@ public:
     static constexpr double kRestSpeed = 1e-6;
 
     // Coulomb friction (eq 17): alpha1 moving forward, -alpha2 backward, 0 at rest.
-    S coulomb(S v, int axis) const
+    Force coulomb(Velocity v, int axis) const
     {
-        const S rest = lit<S>(kRestSpeed);
+        const Velocity rest = num::constant<Velocity>(kRestSpeed);
         if (v > rest) return alpha1_(axis);
         if (v < -rest) return -alpha2_(axis);
-        return lit<S>(0.0);
+        return num::zero<Force>();
     }
 
 private:
-    Axes<S> cm_{Axes<S>::Zero()};  // c m, precomputed
-    Axes<S> alpha1_{Axes<S>::Zero()};
-    Axes<S> alpha2_{Axes<S>::Zero()};
-    S gravity_{};
+    Axes<MassC> cm_{Axes<MassC>::Zero()};  // c m, precomputed
+    Axes<Force> alpha1_{Axes<Force>::Zero()};
+    Axes<Force> alpha2_{Axes<Force>::Zero()};
+    SpecificForce gravity_{};
 };
 
 }  // namespace crane_servo

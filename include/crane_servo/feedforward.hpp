@@ -6,34 +6,49 @@
 #define CRANE_SERVO_FEEDFORWARD_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
 
 namespace crane_servo {
 
 template <typename S>
 class Feedforward {
+    using N = Numerics<S>;
+    using R = typename N::Real;
+    using FfPhi = typename N::FfPhi;
+    using FfGamma = typename N::FfGamma;
+    using FfLambda = typename N::FfLambda;
+    using Voltage = typename N::Voltage;
+
 public:
-    // Divisions happen here, once, not in the step.
-    void configure(const Axes<S>& a, const Axes<S>& b, const Axes<S>& bd, S ts)
+    // Divisions happen here, once, not in the step (in N::Real, rounded once per coefficient).
+    void configure(const Axes<typename N::ModelA>& a, const Axes<typename N::ModelB>& b,
+                   const Axes<typename N::ModelBd>& bd, typename N::Time ts)
     {
-        phi_ = (Axes<S>::Constant(lit<S>(1.0)) - a) / b;
-        gamma_ = Axes<S>::Constant(ts) / b;
-        lambda_ = bd / b;
+        const Axes<R> ra = num::to_real(a);
+        const Axes<R> rb = num::to_real(b);
+        const Axes<R> rbd = num::to_real(bd);
+        phi_ = num::from_real<FfPhi>(Axes<R>((Axes<R>::Constant(lit<R>(1.0)) - ra) / rb));
+        gamma_ = num::from_real<FfGamma>(Axes<R>(Axes<R>::Constant(num::to_real(ts)) / rb));
+        lambda_ = num::from_real<FfLambda>(Axes<R>(rbd / rb));
     }
 
-    Axes<S> update(const Axes<S>& v_rm, const Axes<S>& u_c, const Axes<S>& fd) const
+    Axes<Voltage> update(const Axes<typename N::Velocity>& v_rm,
+                         const Axes<typename N::Acceleration>& u_c,
+                         const Axes<typename N::Force>& fd) const
     {
-        return phi_ * v_rm + gamma_ * u_c + lambda_ * fd;
+        return num::mul<Voltage>(phi_, v_rm) + num::mul<Voltage>(gamma_, u_c) +
+               num::mul<Voltage>(lambda_, fd);
     }
 
-    const Axes<S>& phi() const { return phi_; }
-    const Axes<S>& gamma() const { return gamma_; }
-    const Axes<S>& lambda() const { return lambda_; }
+    const Axes<FfPhi>& phi() const { return phi_; }
+    const Axes<FfGamma>& gamma() const { return gamma_; }
+    const Axes<FfLambda>& lambda() const { return lambda_; }
 
 private:
-    Axes<S> phi_{Axes<S>::Zero()};
-    Axes<S> gamma_{Axes<S>::Zero()};
-    Axes<S> lambda_{Axes<S>::Zero()};
+    Axes<FfPhi> phi_{Axes<FfPhi>::Zero()};
+    Axes<FfGamma> gamma_{Axes<FfGamma>::Zero()};
+    Axes<FfLambda> lambda_{Axes<FfLambda>::Zero()};
 };
 
 }  // namespace crane_servo

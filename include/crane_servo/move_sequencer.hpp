@@ -26,21 +26,32 @@ enum class Phase : std::uint8_t {
 
 template <typename S>
 class MoveSequencer {
+    using N = Numerics<S>;
+    using Position = typename N::Position;
+    using Velocity = typename N::Velocity;
+    using Acceleration = typename N::Acceleration;
+    using Time = typename N::Time;
+    using InvTime = typename N::InvTime;
+
 public:
     struct Limits {
-        Axes<S> accel_max{Axes<S>::Zero()};
-        Axes<S> speed_max{Axes<S>::Zero()};
-        S rope_min{};
-        S rope_max{};
-        S ts{};
+        Axes<Acceleration> accel_max{Axes<Acceleration>::Zero()};
+        Axes<Velocity> speed_max{Axes<Velocity>::Zero()};
+        Position rope_min{};
+        Position rope_max{};
+        Time ts{};
         std::uint32_t n_final{};
         std::uint32_t n_correction{};
     };
 
     void configure(const Limits& limits)
     {
+        using R = typename N::Real;
         limits_ = limits;
-        half_correction_time_ = ScalarTraits<S>::from_count(limits.n_correction / 2U) * limits.ts;
+        const R half = ScalarTraits<R>::from_count(limits.n_correction / 2U) * num::to_real(limits.ts);
+        // Fixed point: the time does not fit the Time format, only its reciprocal is kept.
+        half_correction_time_ = num::from_real<typename N::Real>(half);
+        inv_half_correction_time_ = num::from_real<InvTime>(R(1) / half);
         reset();
     }
 
@@ -52,11 +63,10 @@ public:
 
     // Plans both axes from the reference position `from` to `target`; the state is unchanged
     // unless the move is accepted.
-    Status start(const Axes<S>& from, const Axes<S>& target, HoistZone zone)
+    Status start(const Axes<Position>& from, const Axes<Position>& target, HoistZone zone)
     {
-        using T = ScalarTraits<S>;
         if (active_) return Status::kBusy;
-        if (!T::isfinite(target(kTravel)) || !T::isfinite(target(kHoist))) {
+        if (!num::isfinite(target(kTravel)) || !num::isfinite(target(kHoist))) {
             return Status::kTargetNonFinite;
         }
         if (!(target(kHoist) >= limits_.rope_min && target(kHoist) <= limits_.rope_max)) {
@@ -64,7 +74,7 @@ public:
         }
         Lspb<S> travel;
         Lspb<S> hoist;
-        const Axes<S> distance = target - from;
+        const Axes<Position> distance = target - from;
         if (!plan(travel, distance, kTravel) || !plan(hoist, distance, kHoist)) {
             return Status::kProfileTooLong;
         }
@@ -89,9 +99,9 @@ public:
     }
 
     // Trajectory accelerations a_r(j); 0 outside the profiles and when idle.
-    Axes<S> acceleration() const
+    Axes<Acceleration> acceleration() const
     {
-        Axes<S> a_r = Axes<S>::Zero();
+        Axes<Acceleration> a_r = Axes<Acceleration>::Zero();
         if (active_) {
             a_r(kTravel) = travel_.acceleration(j_);
             a_r(kHoist) = hoist_.acceleration(j_);
@@ -107,10 +117,11 @@ public:
         AxesState<S> corrected = reference;
         if (!active_) return corrected;
         if (j_ == limits_.n_final) {
-            corrected.velocity(kTravel) =
-                (travel_target_ - reference.position(kTravel)) / half_correction_time_;
+            corrected.velocity(kTravel) = num::div_by<Velocity>(
+                Position(travel_target_ - reference.position(kTravel)), half_correction_time_,
+                inv_half_correction_time_);
         } else if (j_ == limits_.n_final + limits_.n_correction / 2U) {
-            corrected.velocity(kTravel) = lit<S>(0.0);
+            corrected.velocity(kTravel) = num::zero<Velocity>();
         }
         return corrected;
     }
@@ -127,17 +138,18 @@ public:
     const Lspb<S>& hoist_profile() const { return hoist_; }
 
 private:
-    bool plan(Lspb<S>& profile, const Axes<S>& distance, int axis) const
+    bool plan(Lspb<S>& profile, const Axes<Position>& distance, int axis) const
     {
         return profile.plan(distance(axis), limits_.accel_max(axis), limits_.speed_max(axis),
                             limits_.ts, limits_.n_final);
     }
 
     Limits limits_{};
-    S half_correction_time_{};
+    typename N::Real half_correction_time_{};  // used by IEEE types (a / t)
+    InvTime inv_half_correction_time_{};       // used by fixed point (a * (1/t))
     Lspb<S> travel_{};
     Lspb<S> hoist_{};
-    S travel_target_{};
+    Position travel_target_{};
     std::uint32_t j_{0U};
     bool active_{false};
 };

@@ -6,47 +6,57 @@
 #define CRANE_SERVO_OBSERVER_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/numerics.hpp"
 
 namespace crane_servo {
 
 template <typename S>
 class Observer {
+    using N = Numerics<S>;
+    using Position = typename N::Position;
+    using Velocity = typename N::Velocity;
+    using Voltage = typename N::Voltage;
+    using Force = typename N::Force;
+    using Time = typename N::Time;
+
 public:
     struct Gains {
-        Axes<S> a{Axes<S>::Zero()};      // velocity pole of the model
-        Axes<S> b{Axes<S>::Zero()};      // voltage input
-        Axes<S> bd{Axes<S>::Zero()};     // disturbance input
-        Axes<S> l_pos{Axes<S>::Zero()};  // observer gain, position row
-        Axes<S> l_vel{Axes<S>::Zero()};  // observer gain, velocity row
+        Axes<typename N::ModelA> a{Axes<typename N::ModelA>::Zero()};    // velocity pole
+        Axes<typename N::ModelB> b{Axes<typename N::ModelB>::Zero()};    // voltage input
+        Axes<typename N::ModelBd> bd{Axes<typename N::ModelBd>::Zero()}; // disturbance input
+        Axes<typename N::ObserverPos> l_pos{Axes<typename N::ObserverPos>::Zero()};  // position row
+        Axes<typename N::ObserverVel> l_vel{Axes<typename N::ObserverVel>::Zero()};  // velocity row
     };
 
-    void configure(const Gains& gains, S ts)
+    void configure(const Gains& gains, Time ts)
     {
         gains_ = gains;
         ts_ = ts;
     }
 
-    void reset(const Axes<S>& position)
+    void reset(const Axes<Position>& position)
     {
         state_.position = position;
-        state_.velocity = Axes<S>::Zero();
+        state_.velocity = Axes<Velocity>::Zero();
     }
 
     // One predictor step from the measured positions y, applied voltage u and computed
     // disturbance fd. The structural zeros of A, B, W_d and C are not multiplied.
-    void update(const Axes<S>& y, const Axes<S>& u, const Axes<S>& fd)
+    void update(const Axes<Position>& y, const Axes<Voltage>& u, const Axes<Force>& fd)
     {
-        const Axes<S> e = y - state_.position;
-        state_.position = state_.position + ts_ * state_.velocity + gains_.l_pos * e;
-        state_.velocity =
-            gains_.a * state_.velocity + gains_.b * u - gains_.bd * fd + gains_.l_vel * e;
+        const Axes<Position> e = y - state_.position;
+        state_.position = state_.position + num::mul<Position>(ts_, state_.velocity) +
+                          num::mul<Position>(gains_.l_pos, e);
+        state_.velocity = num::mul<Velocity>(gains_.a, state_.velocity) +
+                          num::mul<Velocity>(gains_.b, u) - num::mul<Velocity>(gains_.bd, fd) +
+                          num::mul<Velocity>(gains_.l_vel, e);
     }
 
     const AxesState<S>& state() const { return state_; }
 
 private:
     Gains gains_{};
-    S ts_{};
+    Time ts_{};
     AxesState<S> state_{};
 };
 

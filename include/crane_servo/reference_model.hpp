@@ -4,25 +4,32 @@
 #define CRANE_SERVO_REFERENCE_MODEL_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/numerics.hpp"
 
 namespace crane_servo {
 
 template <typename S>
 class ReferenceModel {
-public:
-    void configure(S ts) { ts_ = ts; }
+    using N = Numerics<S>;
+    using Position = typename N::Position;
+    using Velocity = typename N::Velocity;
+    using Acceleration = typename N::Acceleration;
+    using Time = typename N::Time;
 
-    void reset(const Axes<S>& position)
+public:
+    void configure(Time ts) { ts_ = ts; }
+
+    void reset(const Axes<Position>& position)
     {
         state_.position = position;
-        state_.velocity = Axes<S>::Zero();
+        state_.velocity = Axes<Velocity>::Zero();
     }
 
     // x_rm(k+1) = A_m x_rm(k) + B_m u_c(k), A_m = [[1, Ts], [0, 1]], B_m = [0, Ts]^T.
-    void update(const Axes<S>& u_c)
+    void update(const Axes<Acceleration>& u_c)
     {
-        state_.position = state_.position + ts_ * state_.velocity;
-        state_.velocity = state_.velocity + ts_ * u_c;
+        state_.position = state_.position + num::mul<Position>(ts_, state_.velocity);
+        state_.velocity = state_.velocity + num::mul<Velocity>(ts_, u_c);
     }
 
     // Overwrites the state; used for the t_p correction (Steps 2-3 of Section IV-A).
@@ -31,7 +38,7 @@ public:
     const AxesState<S>& state() const { return state_; }
 
 private:
-    S ts_{};
+    Time ts_{};
     AxesState<S> state_{};
 };
 

@@ -12,6 +12,7 @@
 #include "crane_servo/disturbance.hpp"
 #include "crane_servo/feedforward.hpp"
 #include "crane_servo/move_sequencer.hpp"
+#include "crane_servo/numerics.hpp"
 #include "crane_servo/observer.hpp"
 #include "crane_servo/reference_model.hpp"
 #include "crane_servo/scalar_traits.hpp"
@@ -28,6 +29,18 @@ class ServoController {
                   "the scalar must be a plain value type (no heap, no ownership)");
 
 public:
+    // Quantity types (all S for double and float; see numerics.hpp).
+    using N = Numerics<S>;
+    using Position = typename N::Position;
+    using Velocity = typename N::Velocity;
+    using Acceleration = typename N::Acceleration;
+    using Angle = typename N::Angle;
+    using AngleRate = typename N::AngleRate;
+    using Trig = typename N::Trig;
+    using Force = typename N::Force;
+    using Voltage = typename N::Voltage;
+    using Measurement = typename N::Measurement;
+
     // Validates and takes the configuration. On refusal the controller is left as it was.
     // On success it must be reset() before it moves or steps.
     ConfigStatus configure(const Config<S>& config)
@@ -37,11 +50,13 @@ public:
 
         const AxisConfig<S>& x = config.travel;
         const AxisConfig<S>& l = config.hoist;
-        const auto pair = [](S travel, S hoist) { return Axes<S>(travel, hoist); };
+        const auto pair = [](auto travel, auto hoist) {
+            return Axes<decltype(travel)>(travel, hoist);
+        };
 
-        const Axes<S> a = pair(x.a, l.a);
-        const Axes<S> b = pair(x.b, l.b);
-        const Axes<S> bd = pair(x.bd, l.bd);
+        const auto a = pair(x.a, l.a);
+        const auto b = pair(x.b, l.b);
+        const auto bd = pair(x.bd, l.bd);
         reference_.configure(config.ts);
         observer_.configure({a, b, bd, pair(x.l_pos, l.l_pos), pair(x.l_vel, l.l_vel)},
                             config.ts);
@@ -64,12 +79,11 @@ public:
     }
 
     // Reference model and estimate := [x0, 0, l0, 0], no move, dtheta unknown, faults cleared.
-    Status reset(S x0, S l0)
+    Status reset(Position x0, Position l0)
     {
-        using T = ScalarTraits<S>;
         if (!configured_) return Status::kNotConfigured;
-        if (!T::isfinite(x0) || !T::isfinite(l0)) return Status::kInitialState;
-        const Axes<S> position(x0, l0);
+        if (!num::isfinite(x0) || !num::isfinite(l0)) return Status::kInitialState;
+        const Axes<Position> position(x0, l0);
         reference_.reset(position);
         observer_.reset(position);
         swing_.reset();
@@ -81,23 +95,23 @@ public:
     }
 
     // Starts a trip from the current reference position (docs/algorithm.md "A move").
-    Status start_move(S x_target, S l_target, HoistZone zone)
+    Status start_move(Position x_target, Position l_target, HoistZone zone)
     {
         const Status ready = readiness();
         if (ready != Status::kOk) return ready;
-        return sequencer_.start(reference_.state().position, Axes<S>(x_target, l_target), zone);
+        return sequencer_.start(reference_.state().position, Axes<Position>(x_target, l_target),
+                                zone);
     }
 
     // One control step. Writes the applied voltages to u (0 V on any status but kOk).
-    Status step(S y_x, S y_l, S y_theta, Axes<S>& u)
+    Status step(Position y_x, Position y_l, Angle y_theta, Axes<Voltage>& u)
     {
-        using T = ScalarTraits<S>;
-        u = Axes<S>::Zero();
+        u = Axes<Voltage>::Zero();
         const Status ready = readiness();
         if (ready != Status::kOk) return ready;
 
         // Step 0: a bad measurement, or an earlier one, commands 0 V and changes no state.
-        const Eigen::Array<S, 3, 1> y(y_x, y_l, y_theta);
+        const Measurement y = N::measurement(y_x, y_l, y_theta);
         const std::uint32_t faults =
             latched_faults_ != 0U ? (latched_faults_ | fault::kLatched) : check(y);
         if (faults != 0U) return fail(faults, y);
@@ -108,11 +122,12 @@ public:
         std::uint32_t flags = sequencer_.active() ? flag::kMoving : 0U;
 
         // Steps 2-3: swing rate and command accelerations; damping in the motion phase only.
-        const S dtheta = swing_.rate(y_theta);
-        const S sin_theta = T::sin(y_theta);
-        const S cos_theta = T::cos(y_theta);
-        const Axes<S> a_r = sequencer_.acceleration();
-        Axes<S> u_c = a_r;
+        const AngleRate dtheta = swing_.rate(y_theta);
+        Trig sin_theta;
+        Trig cos_theta;
+        num::sincos(y_theta, sin_theta, cos_theta);
+        const Axes<Acceleration> a_r = sequencer_.acceleration();
+        Axes<Acceleration> u_c = a_r;
         if (phase == Phase::kMotion) {
             u_c(kTravel) = swing_.command(a_r(kTravel), dtheta, cos_theta);
             flags |= flag::kSwingDamping;
@@ -122,19 +137,19 @@ public:
 
         // Step 4: computed disturbance, friction signed by the reference velocity at the end
         // of the sample, v_rm + Ts u_c.
-        const Axes<S> v_ref = reference.velocity + ts_ * u_c;
-        const Axes<S> fd =
+        const Axes<Velocity> v_ref = reference.velocity + num::mul<Velocity>(ts_, u_c);
+        const Axes<Force> fd =
             disturbance_.update(u_c, {y_l, sin_theta, cos_theta, dtheta}, v_ref);
 
         // Steps 5-7: feedforward (eq 19), feedback (eq 13), saturation.
-        const Axes<S> u_ff = feedforward_.update(reference.velocity, u_c, fd);
-        const Axes<S> u_fb = feedback_.update(reference, observer_.state());
-        const Axes<S> u_raw = u_fb + u_ff;
+        const Axes<Voltage> u_ff = feedforward_.update(reference.velocity, u_c, fd);
+        const Axes<Voltage> u_fb = feedback_.update(reference, observer_.state());
+        const Axes<Voltage> u_raw = u_fb + u_ff;
         // Only reachable with absurd finite inputs (overflow); keeps NaN out of the state.
-        if (!T::isfinite(u_raw(kTravel)) || !T::isfinite(u_raw(kHoist))) {
+        if (!num::isfinite(u_raw(kTravel)) || !num::isfinite(u_raw(kHoist))) {
             return fail(fault::kNonFinite, y);
         }
-        const Axes<S> u_applied = saturate(u_raw, flags);
+        const Axes<Voltage> u_applied = saturate(u_raw, flags);
 
         Signals<S>& s = signals_;
         s.sample = sequencer_.sample();
@@ -154,13 +169,25 @@ public:
         s.u = u_applied;
 
         // Steps 8-10: observer fed the applied voltage, reference model, swing memory.
-        observer_.update(Axes<S>(y_x, y_l), u_applied, fd);
+        observer_.update(Axes<Position>(y_x, y_l), u_applied, fd);
         reference_.set_state(reference);
         reference_.update(u_c);
         swing_.update(y_theta);
         sequencer_.advance();
         u = u_applied;
         return Status::kOk;
+    }
+
+    // A step whose measurements the caller could not represent in the controller's types
+    // (fixed point: outside a format's range, or not finite): the safe state of step 0 with
+    // the given fault bits, latched like any other fault; y is what the caller could keep.
+    Status reject_measurement(std::uint32_t faults, Position y_x, Position y_l, Angle y_theta)
+    {
+        const Status ready = readiness();
+        if (ready != Status::kOk) return ready;
+        const std::uint32_t all = latched_faults_ != 0U ? (latched_faults_ | fault::kLatched)
+                                                        : faults;
+        return fail(all, N::measurement(y_x, y_l, y_theta));
     }
 
     bool configured() const { return configured_; }
@@ -181,27 +208,27 @@ private:
     }
 
     // Measurement check (step 0): theorem condition i and a physical rope.
-    std::uint32_t check(const Eigen::Array<S, 3, 1>& y) const
+    std::uint32_t check(const Measurement& y) const
     {
-        using T = ScalarTraits<S>;
-        const S y_l = y(1);
-        const S y_theta = y(2);
+        const Position y_x = N::measured_x(y);
+        const Position y_l = N::measured_l(y);
+        const Angle y_theta = N::measured_theta(y);
         std::uint32_t faults = 0U;
-        if (!T::isfinite(y(0)) || !T::isfinite(y_l) || !T::isfinite(y_theta)) {
+        if (!num::isfinite(y_x) || !num::isfinite(y_l) || !num::isfinite(y_theta)) {
             faults |= fault::kNonFinite;
         }
-        if (T::isfinite(y_l) &&
-            !(y_l > lit<S>(0.0) && y_l >= rope_min_ && y_l <= rope_max_)) {
+        if (num::isfinite(y_l) &&
+            !(y_l > num::zero<Position>() && y_l >= rope_min_ && y_l <= rope_max_)) {
             faults |= fault::kRopeLength;
         }
-        if (T::isfinite(y_theta) && !(T::abs(y_theta) < swing_limit_)) {
+        if (num::isfinite(y_theta) && !(num::abs(y_theta) < swing_limit_)) {
             faults |= fault::kSwingAngle;
         }
         return faults;
     }
 
     // Safe state: the trace shows the measurements and the untouched states, nothing computed.
-    Status fail(std::uint32_t faults, const Eigen::Array<S, 3, 1>& y)
+    Status fail(std::uint32_t faults, const Measurement& y)
     {
         if (latched_faults_ == 0U) latched_faults_ = faults;
         Signals<S> s{};
@@ -216,10 +243,10 @@ private:
         return Status::kFault;
     }
 
-    Axes<S> saturate(const Axes<S>& u_raw, std::uint32_t& flags) const
+    Axes<Voltage> saturate(const Axes<Voltage>& u_raw, std::uint32_t& flags) const
     {
         constexpr std::uint32_t kSaturated[2] = {flag::kSaturatedTravel, flag::kSaturatedHoist};
-        Axes<S> u = u_raw;
+        Axes<Voltage> u = u_raw;
         for (int i = 0; i < 2; ++i) {
             if (u_raw(i) > u_max_(i)) {
                 u(i) = u_max_(i);
@@ -240,11 +267,11 @@ private:
     SwingDamping<S> swing_{};
     MoveSequencer<S> sequencer_{};
     Signals<S> signals_{};
-    Axes<S> u_max_{Axes<S>::Zero()};
-    S ts_{};
-    S rope_min_{};
-    S rope_max_{};
-    S swing_limit_{};
+    Axes<Voltage> u_max_{Axes<Voltage>::Zero()};
+    typename N::Time ts_{};
+    Position rope_min_{};
+    Position rope_max_{};
+    Angle swing_limit_{};
     std::uint32_t latched_faults_{0U};
     bool configured_{false};
     bool is_reset_{false};

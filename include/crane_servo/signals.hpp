@@ -10,6 +10,7 @@
 
 #include "crane_servo/axes.hpp"
 #include "crane_servo/move_sequencer.hpp"
+#include "crane_servo/numerics.hpp"
 
 namespace crane_servo {
 
@@ -32,21 +33,27 @@ constexpr std::uint32_t kCorrection = 16U;
 
 template <typename S>
 struct Signals {
+    using N = Numerics<S>;
+    using Measurement = typename N::Measurement;
+    using Acceleration = typename N::Acceleration;
+    using Force = typename N::Force;
+    using Voltage = typename N::Voltage;
+
     std::uint32_t sample{0U};  // index j within the move
     Phase phase{Phase::kIdle};
     std::uint32_t faults{0U};
     std::uint32_t flags{0U};
-    Eigen::Array<S, 3, 1> y{Eigen::Array<S, 3, 1>::Zero()};  // x, l, theta
-    S dtheta{};
-    Axes<S> a_r{Axes<S>::Zero()};     // trajectory accelerations
-    Axes<S> u_c{Axes<S>::Zero()};     // command accelerations
+    Measurement y{Measurement::Zero()};  // x, l, theta
+    typename N::AngleRate dtheta{};
+    Axes<Acceleration> a_r{Axes<Acceleration>::Zero()};  // trajectory accelerations
+    Axes<Acceleration> u_c{Axes<Acceleration>::Zero()};  // command accelerations
     AxesState<S> reference{};         // x_rm after the t_p correction of this sample
     AxesState<S> estimate{};          // x_hat
-    Axes<S> fd_hat{Axes<S>::Zero()};  // computed disturbance
-    Axes<S> u_ff{Axes<S>::Zero()};
-    Axes<S> u_fb{Axes<S>::Zero()};
-    Axes<S> u_raw{Axes<S>::Zero()};   // u_ff + u_fb before saturation
-    Axes<S> u{Axes<S>::Zero()};       // applied voltage
+    Axes<Force> fd_hat{Axes<Force>::Zero()};  // computed disturbance
+    Axes<Voltage> u_ff{Axes<Voltage>::Zero()};
+    Axes<Voltage> u_fb{Axes<Voltage>::Zero()};
+    Axes<Voltage> u_raw{Axes<Voltage>::Zero()};   // u_ff + u_fb before saturation
+    Axes<Voltage> u{Axes<Voltage>::Zero()};       // applied voltage
 };
 
 }  // namespace crane_servo

@@ -4,27 +4,33 @@
 #define CRANE_SERVO_STATE_FEEDBACK_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/numerics.hpp"
 
 namespace crane_servo {
 
 template <typename S>
 class StateFeedback {
+    using N = Numerics<S>;
+    using GainPos = typename N::GainPos;
+    using GainVel = typename N::GainVel;
+    using Voltage = typename N::Voltage;
+
 public:
-    void configure(const Axes<S>& k_pos, const Axes<S>& k_vel)
+    void configure(const Axes<GainPos>& k_pos, const Axes<GainVel>& k_vel)
     {
         k_pos_ = k_pos;
         k_vel_ = k_vel;
     }
 
-    Axes<S> update(const AxesState<S>& reference, const AxesState<S>& estimate) const
+    Axes<Voltage> update(const AxesState<S>& reference, const AxesState<S>& estimate) const
     {
-        return k_pos_ * (reference.position - estimate.position) +
-               k_vel_ * (reference.velocity - estimate.velocity);
+        return num::mul<Voltage>(k_pos_, reference.position - estimate.position) +
+               num::mul<Voltage>(k_vel_, reference.velocity - estimate.velocity);
     }
 
 private:
-    Axes<S> k_pos_{Axes<S>::Zero()};
-    Axes<S> k_vel_{Axes<S>::Zero()};
+    Axes<GainPos> k_pos_{Axes<GainPos>::Zero()};
+    Axes<GainVel> k_vel_{Axes<GainVel>::Zero()};
 };
 
 }  // namespace crane_servo

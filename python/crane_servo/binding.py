@@ -22,10 +22,14 @@ import numpy as np
 from .config import AxisConfig, ControllerConfig, HoistZone, Status
 from .errors import CraneServoError, LibraryError
 
-__all__ = ["LibraryController", "Scalar", "library_path", "header_path", "load", "version"]
+__all__ = ["LibraryController", "Scalar", "library_path", "header_path", "load", "version",
+           "fixed_saturations", "reset_fixed_saturations"]
 
-Scalar = Literal["double", "float"]
-_SUFFIX = {"double": "d", "float": "f"}
+Scalar = Literal["double", "float", "fixed"]
+_SUFFIX = {"double": "d", "float": "f", "fixed": "q"}
+# The C types of each scalar's interface: the fixed-point controller (_q) takes and returns
+# double (it converts at the edge) and is configured from cs_config_d.
+_IO_SUFFIX = {"double": "d", "float": "f", "fixed": "d"}
 _PACKAGE_LIB = Path(__file__).resolve().parent / "_lib"
 
 
@@ -81,6 +85,18 @@ def version() -> str:
     return ffi.string(lib.cs_version()).decode()
 
 
+def fixed_saturations() -> int:
+    """Return the fixed-point saturation events since the last reset (process-wide)."""
+    _, lib = load()
+    return int(lib.cs_fixed_saturations())
+
+
+def reset_fixed_saturations() -> None:
+    """Clear the fixed-point saturation-event counter."""
+    _, lib = load()
+    lib.cs_fixed_saturations_reset()
+
+
 _SIGNAL_VECTORS = {
     "y": ("y_x", "y_l", "y_theta"),
     "a_r": ("a_xr", "a_lr"),
@@ -96,14 +112,15 @@ _SIGNAL_VECTORS = {
 
 
 class LibraryController:
-    """The C++ controller, in ``double`` or ``float``, behind the C ABI.
+    """The C++ controller, in ``double``, ``float`` or fixed point, behind the C ABI.
 
     Parameters
     ----------
     config : ControllerConfig
         Configuration to validate and run.
-    scalar : {"double", "float"}
-        Which build of the controller to use.
+    scalar : {"double", "float", "fixed"}
+        Which build of the controller to use. ``"fixed"`` is the per-quantity fixed-point
+        controller (``cs_*_q``, formats of ``fixed_formats_paper.hpp``) with double I/O.
 
     Raises
     ------
@@ -113,7 +130,8 @@ class LibraryController:
 
     def __init__(self, config: ControllerConfig, scalar: Scalar = "double") -> None:
         if scalar not in _SUFFIX:
-            raise CraneServoError(f"scalar must be 'double' or 'float', not {scalar!r}")
+            raise CraneServoError(
+                f"scalar must be 'double', 'float' or 'fixed', not {scalar!r}")
         self._ffi, self._lib = load()
         self.config = config
         self.scalar = scalar
@@ -121,20 +139,21 @@ class LibraryController:
         self._fn = {name: getattr(self._lib, f"cs_{name}_{sfx}")
                     for name in ("init", "reset", "start_move", "step", "signals_get",
                                  "step_many", "storage_size")}
-        self._ctype = "double" if scalar == "double" else "float"
+        io = _IO_SUFFIX[scalar]
+        self._ctype = "double" if io == "d" else "float"
         size = int(self._fn["storage_size"]())
         align = int(self._lib.cs_storage_align())
         # Over-allocate and align by hand: cffi's new() only promises malloc alignment.
         self._raw = self._ffi.new("char[]", size + align)
         addr = int(self._ffi.cast("uintptr_t", self._raw))
         self._storage = self._raw + ((-addr) % align)
-        self._c_config = self._ffi.new(f"cs_config_{sfx} *")
+        self._c_config = self._ffi.new(f"cs_config_{io} *")
         _fill_config(self._c_config, config)
         handle = self._ffi.new(f"cs_controller_{sfx} **")
         self._check(self._fn["init"](self._storage, size, self._c_config, handle))
         self._handle = handle[0]
         self._u = self._ffi.new(f"{self._ctype}[2]")
-        self._signals = self._ffi.new(f"cs_signals_{sfx} *")
+        self._signals = self._ffi.new(f"cs_signals_{io} *")
         self.last_status = Status.OK
 
     def _check(self, status: int) -> int:
@@ -202,7 +221,7 @@ class LibraryController:
 
         Stops at the first fault; the rows after it stay zero.
         """
-        dtype = np.float64 if self.scalar == "double" else np.float32
+        dtype = np.float64 if self._ctype == "double" else np.float32
         y = np.ascontiguousarray(np.array(y, dtype=dtype, ndmin=2))
         if y.shape[1] != 3:
             raise CraneServoError(f"y must have 3 columns (x, l, theta), not {y.shape[1]}")

@@ -104,10 +104,11 @@ def _cmd_pil(args: argparse.Namespace) -> int:
     from . import pil
 
     names = _selected_images(args)
+    pil.source_dir()  # a clear error outside the source tree, before anything else
     if not pil.qemu_available() and any(pil.IMAGES[n].cross for n in names):
         raise CraneServoError("qemu-system-arm is not installed (make system installs it)")
     print(f"building {len(names)} firmware image(s): {', '.join(names)}", file=sys.stderr)
-    images = pil.build_images(names, args.build_root)
+    images = pil.build_images(names, args.build_root, prefix=args.prefix)
     stream = pil.truncate_stream(pil.paper_stream(), args.samples)
     print(f"processor-in-the-loop: {stream.y.shape[0]} samples of the paper's experiment "
           f"({len(stream.trips)} trips, recorded closed-loop, float32), each image vs the host "
@@ -129,8 +130,9 @@ def _cmd_budget(args: argparse.Namespace) -> int:
     if not pil.qemu_available():
         raise CraneServoError("qemu-system-arm is not installed (make system installs it)")
     names = [n for n in _selected_images(args) if pil.IMAGES[n].cross]
+    pil.source_dir()
     print(f"building {len(names)} firmware image(s): {', '.join(names)}", file=sys.stderr)
-    images = pil.build_images(names, args.build_root)
+    images = pil.build_images(names, args.build_root, prefix=args.prefix)
     stream = pil.paper_stream()
     rows = pil.budget_table(images, stream)
     print(f"budget: {stream.y.shape[0]} controller steps per image under qemu-system-arm "
@@ -178,7 +180,8 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--scalar", action="append", choices=("float", "fixed"),
                        help="only this scalar (repeatable; default: all)")
         p.add_argument("--build-root", default=None,
-                       help="build folders <root>/fw-<image> (default <source>/build)")
+                       help="build folders <root>/<prefix><image> (default <source>/build)")
+        p.add_argument("--prefix", default="fw-", help="build folder prefix (default fw-)")
         if name == "pil":
             p.add_argument("--samples", type=int, default=None,
                            help="replay only the first N samples (default: all 5600)")

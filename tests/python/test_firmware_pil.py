@@ -1,183 +1,321 @@
-"""Processor-in-the-loop tests of the firmware (firmware_sim/) under qemu-system-arm.
+"""Processor-in-the-loop: the firmware images under qemu-system-arm against the host library.
 
-Each board's image is built from the same application (CMake, the project's toolchain files),
-replays a short synthetic measurement stream through semihosting, and its voltages are
-compared with the host library (``crane_servo.binding``, float build) when that library is
-available, otherwise with the POSIX host build of the same firmware. The images are checked
-for heap/exception symbols (cmake/check_no_heap.cmake) and their instruction budgets are
-measured with ``-icount shift=0``.
+Every image of :data:`crane_servo.pil.IMAGES` is built once per session (under
+``build/fw-pytest-<image>``; ``CRANE_SERVO_FW_BUILD_ROOT`` overrides ``build/``) and replays
+the paper's experiment (4 trips, 5600 samples, recorded closed-loop and rounded to float32)
+once; the tests compare those runs with the host library on the same stream:
 
-Images are built under ``build/fw-pytest-<board>-<scalar>`` (override the root with
-``CRANE_SERVO_FW_BUILD_ROOT``). Tests needing QEMU are skipped only when qemu-system-arm is
-not installed.
+* float images (M4F hard float, M3 and M0 soft float, the POSIX build): the host float
+  library, bit for bit up to ``FLOAT_TOLERANCE_V`` (1e-6 V);
+* fixed-point images: the host fixed-point library (when the C ABI has it) and the host
+  double library within the fixed-point bound. Until the fixed-point controller exists these
+  comparisons are reported as xfail with the measured error, never as a pass.
+
+Plus the replay format, the safe state on a NaN measurement, the SysTick calibration and the
+budgets (instructions per step, controller flash and RAM). Tests needing QEMU are skipped only
+where qemu-system-arm is not installed.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import os
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from crane_servo import pil
+from crane_servo.errors import CraneServoError
+from crane_servo.trips import paper_trips
 
 REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "firmware_sim"))
-import pil  # noqa: E402
-
-QEMU_BOARDS = ["mps2-an386", "mps2-an385", "microbit"]
 BUILD_ROOT = Path(os.environ.get("CRANE_SERVO_FW_BUILD_ROOT", REPO / "build"))
-needs_qemu = pytest.mark.skipif(shutil.which("qemu-system-arm") is None,
-                                reason="qemu-system-arm is not installed")
-
-# Trip 1 complete (1400 samples) and the start of trip 2: covers a move switch.
-N_SAMPLES = 1600
-MOVES = pil.paper_moves()[:2]
+QEMU_IMAGES = [name for name, spec in pil.IMAGES.items() if spec.cross]
+FLOAT_IMAGES = [name for name, spec in pil.IMAGES.items() if spec.scalar == "float"]
+FIXED_IMAGES = [name for name, spec in pil.IMAGES.items() if spec.scalar == "fixed"]
 #: Instructions per SysTick tick under -icount shift=0: 25 MHz mps2, 16 MHz nRF51.
 INSN_PER_TICK = {"mps2-an386": 40.0, "mps2-an385": 40.0, "microbit": 62.5}
 
-
-def _build(board: str, scalar: str = "float") -> Path:
-    build_dir = BUILD_ROOT / f"fw-pytest-{board}-{scalar}"
-    try:
-        return pil.build(board, scalar, build_dir)
-    except subprocess.CalledProcessError as exc:
-        pytest.fail(f"firmware build failed for {board}/{scalar}:\n{exc.stdout}\n{exc.stderr}")
+needs_qemu = pytest.mark.skipif(not pil.qemu_available(),
+                                reason="qemu-system-arm is not installed (make system installs it)")
 
 
-@pytest.fixture(scope="module")
+def _needs_tools(spec: pil.ImageSpec) -> None:
+    if spec.cross and not pil.qemu_available():
+        pytest.skip("qemu-system-arm is not installed (make system installs it)")
+
+
+@functools.cache
+def _fixed_pending() -> str | None:
+    """Why the fixed-point comparisons cannot pass yet (None once the controller exists).
+
+    The fixed-point controller is finished when the C ABI offers it (the ``_q`` functions,
+    ``LibraryController(config, "fixed")``); from then on every fixed-point check is strict.
+    """
+    if not pil.host_fixed_available():
+        return ("the fixed-point controller is still being written (no C ABI _q functions / "
+                "LibraryController(config, 'fixed') yet)")
+    return None
+
+
+def _xfail_if_fixed_pending(spec: pil.ImageSpec, message: str) -> None:
+    reason = _fixed_pending() if spec.scalar == "fixed" else None
+    if reason is not None:
+        pytest.xfail(f"{reason}; measured: {message}")
+
+
+def _xfail_fixed_budget(spec: pil.ImageSpec, message: str) -> None:
+    """A fixed-point image over its budget is a known open item, reported as xfail with the
+    figures (the budget is a benchmark: ``crane-servo budget`` prints it); float images are
+    held to theirs."""
+    _xfail_if_fixed_pending(spec, message)
+    if spec.scalar == "fixed":
+        pytest.xfail(f"fixed-point budget not met yet (see crane-servo budget): {message}")
+
+
+@pytest.fixture(scope="session")
 def images():
-    cache: dict[tuple[str, str], Path] = {}
+    """Build each image once per session (lazily)."""
+    cache: dict[str, pil.Image] = {}
 
-    def get(board: str, scalar: str = "float") -> Path:
-        if (board, scalar) not in cache:
-            cache[(board, scalar)] = _build(board, scalar)
-        return cache[(board, scalar)]
+    def get(name: str) -> pil.Image:
+        if name not in cache:
+            cache[name] = pil.build_image(name, BUILD_ROOT / f"fw-pytest-{name}", REPO)
+        return cache[name]
 
     return get
 
 
-@pytest.fixture(scope="module")
-def stream() -> np.ndarray:
-    return pil.synthetic_measurements(N_SAMPLES, MOVES)
+@pytest.fixture(scope="session")
+def fw_stream():
+    """The paper's experiment as the firmware receives it (float32)."""
+    return pil.paper_stream()
 
 
-@pytest.fixture(scope="module")
-def expected(images, stream):
-    """Voltages of the host library (float), else of the POSIX build of the firmware."""
-    u = pil.library_voltages(stream, MOVES, scalar="float")
-    if u is not None:
-        return "library", u
-    run = pil.run_firmware(images("posix"), "posix", stream, MOVES)
-    assert run.exit_status == 0, run.log
-    return "posix firmware", run.u
+@pytest.fixture(scope="session")
+def references(fw_stream):
+    """Host library voltages per scalar, filled by compare_image."""
+    return {}
 
 
-def test_replay_format_round_trip(tmp_path):
-    y = pil.synthetic_measurements(10, MOVES)
-    path = pil.write_replay(tmp_path / "in.bin", y, MOVES, 0.05, 0.25)
+@pytest.fixture(scope="session")
+def runs(images, fw_stream):
+    """One full icount run of each image on the stream."""
+    cache: dict[str, pil.FirmwareRun] = {}
+
+    def get(name: str) -> pil.FirmwareRun:
+        if name not in cache:
+            cache[name] = pil.run_image(images(name), fw_stream, icount=True, timeout=300)
+        return cache[name]
+
+    return get
+
+
+# ---- without QEMU ------------------------------------------------------------------------------
+
+def test_paper_stream_is_the_four_trips_in_float32(fw_stream):
+    assert fw_stream.y.shape == (5600, 3)
+    assert [(t.x_target, t.l_target, t.zone) for t in fw_stream.trips] == [
+        (float(np.float32(t.x_target)), float(np.float32(t.l_target)), t.zone)
+        for t in paper_trips()]
+    np.testing.assert_array_equal(fw_stream.y, fw_stream.y.astype(np.float32))
+    assert np.all(np.isfinite(fw_stream.y))
+
+
+def test_replay_format_round_trip(tmp_path, fw_stream):
+    y = fw_stream.y[:10]
+    trips = list(fw_stream.trips[:2])
+    path = pil.write_replay(tmp_path / "in.bin", y, trips, fw_stream.x0, fw_stream.l0)
     data = path.read_bytes()
-    header = np.frombuffer(data[:32], pil.HEADER_DTYPE)[0]
-    assert header["magic"] == pil.MAGIC_IN and header["n_samples"] == 10
-    assert header["n_moves"] == 2
     assert len(data) == 32 + 2 * 12 + 10 * 12
-    samples = np.frombuffer(data[32 + 24:], pil.SAMPLE_DTYPE)
-    np.testing.assert_array_equal(samples["y"], y.astype(np.float32))
+    header = np.frombuffer(data[:32], pil.HEADER_DTYPE)[0]
+    assert header["magic"] == pil.MAGIC_IN and data[:4] == b"CSRI"
+    assert header["n_samples"] == 10 and header["n_moves"] == 2
+    y_back, trips_back, x0, l0 = pil.read_replay(path)
+    np.testing.assert_array_equal(y_back, y)
+    assert (x0, l0) == (fw_stream.x0, fw_stream.l0)
+    assert [(t.x_target, t.l_target, t.zone) for t in trips_back] == \
+        [(t.x_target, t.l_target, t.zone) for t in trips]
 
 
-def test_posix_build_replays_without_fault(images, stream):
-    run = pil.run_firmware(images("posix"), "posix", stream, MOVES)
+def test_replay_format_rejects_bad_input(tmp_path, fw_stream):
+    with pytest.raises(CraneServoError, match="n x 3"):
+        pil.write_replay(tmp_path / "a.bin", np.zeros((4, 2)), [], 0.05, 0.25)
+    with pytest.raises(CraneServoError, match="at most 16"):
+        pil.write_replay(tmp_path / "a.bin", fw_stream.y[:4], list(fw_stream.trips) * 5, 0.05,
+                         0.25)
+    out = tmp_path / "out.bin"
+    out.write_bytes(b"\0" * 80)
+    with pytest.raises(CraneServoError, match="trailer"):
+        pil.read_output(out)
+    out.write_bytes(b"\0" * 10)
+    with pytest.raises(CraneServoError, match="too short"):
+        pil.read_output(out)
+
+
+def test_source_dir_is_found_or_refused(tmp_path, monkeypatch):
+    monkeypatch.delenv("CRANE_SERVO_SOURCE", raising=False)
+    assert pil.source_dir(REPO / "python" / "crane_servo") == REPO
+    with pytest.raises(CraneServoError, match="firmware_sim/CMakeLists.txt"):
+        pil.source_dir(tmp_path)
+    monkeypatch.setenv("CRANE_SERVO_SOURCE", str(tmp_path))
+    with pytest.raises(CraneServoError, match="CRANE_SERVO_SOURCE"):
+        pil.source_dir()
+    monkeypatch.setenv("CRANE_SERVO_SOURCE", str(REPO))
+    assert pil.source_dir() == REPO
+
+
+def test_default_config_is_the_design():
+    from crane_servo.design import design
+
+    # firmware_sim/config/crane_servo_gains.h is this design's header (test_codegen checks).
+    assert pil.default_config() == design().config
+
+
+# ---- every image against the host ------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list(pil.IMAGES))
+def test_image_replays_the_paper_experiment(runs, fw_stream, name):
+    spec = pil.IMAGES[name]
+    _needs_tools(spec)
+    run = runs(name)
     assert run.exit_status == 0, run.log
-    assert run.trailer["n_samples"] == N_SAMPLES
-    assert run.trailer["first_fault"] == 0xFFFFFFFF
-    assert np.all(run.records["status"] == 0)
-    assert np.all(np.abs(run.u) <= 24.0)
-    # Trip 1 runs 900 motion + 500 correction samples, then trip 2 starts at once.
+    assert run.trailer["n_samples"] == fw_stream.y.shape[0]
+    assert run.trailer["board"] == spec.board
+    assert f"scalar={spec.scalar}" in run.log
     phase = run.records["phase"]
-    assert np.all(phase[:900] == 1) and np.all(phase[900:1400] == 2) and phase[1400] == 1
+    # Each trip: 900 motion + 500 correction samples; the next trip starts at once.
+    ok = all(np.all(phase[1400 * i:1400 * i + 900] == 1)
+             and np.all(phase[1400 * i + 900:1400 * (i + 1)] == 2) for i in range(4))
+    clean = run.first_fault is None and bool(np.all(run.records["status"] == 0))
+    if not (ok and clean):
+        _xfail_if_fixed_pending(spec, f"phases as planned: {ok}, no fault or refused move: "
+                                f"{clean} (statuses {sorted(set(run.records['status']))})")
+    assert ok, "the trips did not run 900 + 500 samples each"
+    assert clean, run.log
 
 
-@needs_qemu
-@pytest.mark.parametrize("board", QEMU_BOARDS)
-def test_firmware_matches_host(images, stream, expected, board):
-    source, u_ref = expected
-    run = pil.run_firmware(images(board), board, stream, MOVES, icount=True)
+@pytest.mark.parametrize("name", FLOAT_IMAGES)
+def test_float_image_matches_host_float_library(images, runs, fw_stream, references, name):
+    spec = pil.IMAGES[name]
+    _needs_tools(spec)
+    result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
+    # Same source, IEEE single precision, no FMA contraction: the image computes what the host
+    # computes (observed: bit-identical on every board).
+    assert result.max_du_vs_host is not None
+    assert result.max_du_vs_host <= pil.FLOAT_TOLERANCE_V, result
+    assert result.passed, result
+    # And float vs double stays what the library's own parity shows (mV level, not volts).
+    assert result.max_du_vs_double <= 0.05, result
+
+
+@pytest.mark.parametrize("name", FIXED_IMAGES)
+def test_fixed_image_within_fixed_bound_of_double(images, runs, fw_stream, references, name):
+    spec = pil.IMAGES[name]
+    _needs_tools(spec)
+    result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
+    bound = pil.fixed_bound_v()
+    ok = result.first_fault is None and result.max_du_vs_double <= bound
+    _xfail_if_fixed_pending(spec, f"max |du| vs double = {result.max_du_vs_double:.3g} V "
+                            f"(bound {bound:g} V), first fault {result.first_fault}")
+    assert ok, result
+
+
+@pytest.mark.parametrize("name", FIXED_IMAGES)
+def test_fixed_image_matches_host_fixed_library(images, runs, fw_stream, references, name):
+    spec = pil.IMAGES[name]
+    _needs_tools(spec)
+    if _fixed_pending():
+        pytest.xfail(_fixed_pending())
+    result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
+    assert result.max_du_vs_host is not None
+    _xfail_if_fixed_pending(spec, f"max |du| vs host fixed = {result.max_du_vs_host:.3g} V")
+    assert result.max_du_vs_host <= pil.FIXED_VS_HOST_FIXED_TOLERANCE_V, result
+
+
+# ---- safe state ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("channel", [0, 1, 2])
+@pytest.mark.parametrize("name", list(pil.IMAGES))
+def test_nan_measurement_gives_zero_volts_and_fault(images, fw_stream, name, channel):
+    spec = pil.IMAGES[name]
+    _needs_tools(spec)
+    y = fw_stream.y[:300].copy()
+    y[200, channel] = np.nan
+    stream = dataclasses.replace(fw_stream, y=y, u=fw_stream.u[:300])
+    run = pil.run_image(images(name), stream, icount=False)
     assert run.exit_status == 0, run.log
-    assert run.trailer["board"] == board
-    assert run.trailer["n_samples"] == N_SAMPLES
-    assert run.trailer["first_fault"] == 0xFFFFFFFF, run.log
-    # Same source, same IEEE single precision, no FMA contraction: the images compute what
-    # the host computes; the tolerance only allows for a host library built differently.
-    err = np.max(np.abs(run.u - u_ref))
-    assert err <= 1e-4, f"{board} vs {source}: max |du| = {err} V"
+    assert run.first_fault == 200
+    status, faults = run.records["status"], run.records["faults"]
+    assert np.all(status[:200] != 7)            # no fault before the NaN
+    assert np.all(status[200:] == 7)            # CS_FAULT, latched until reset
+    assert faults[200] & 1                      # CS_FAULT_NONFINITE
+    assert np.all(faults[201:] & 8)             # CS_FAULT_LATCHED
+    assert np.all(run.u[200:] == 0.0)           # the safe state
+    if spec.scalar == "float":
+        assert np.all(status[:200] == 0) and np.any(run.u[:200] != 0.0)
 
 
-@needs_qemu
-@pytest.mark.parametrize("board", QEMU_BOARDS)
-def test_fault_goes_to_safe_state(images, stream, board):
-    y = stream[:300].copy()
-    y[200, 2] = 1.6  # |theta| >= swing_limit (pi/2): measurement fault, latched
-    run = pil.run_firmware(images(board), board, y, MOVES[:1], icount=False)
-    assert run.exit_status == 0, run.log
-    assert run.trailer["first_fault"] == 200
-    assert np.all(run.records["status"][:200] == 0)
-    assert np.all(run.records["status"][200:] == 7)  # CS_FAULT, latched
-    assert run.records["faults"][200] & 4  # CS_FAULT_SWING_ANGLE
-    assert np.all(run.records["faults"][201:] & 8)  # CS_FAULT_LATCHED
-    assert np.all(run.u[200:] == 0.0)
-
+# ---- budgets ---------------------------------------------------------------------------------
 
 @needs_qemu
-@pytest.mark.parametrize("board", QEMU_BOARDS)
-def test_no_heap_or_exceptions_in_images(images, board):
-    nm = shutil.which("arm-none-eabi-nm")
-    assert nm, "arm-none-eabi-nm is needed"
-    elf = images(board)
-    for image in (elf, elf.with_name("crane_servo_ctl_only.elf")):
-        proc = subprocess.run(["cmake", f"-DFILE={image}", f"-DNM={nm}",
-                               "-DREQUIRE=Reset_Handler;main",
-                               "-P", str(REPO / "cmake" / "check_no_heap.cmake")],
-                              capture_output=True, text=True)
-        assert proc.returncode == 0, proc.stdout + proc.stderr
-        syms = subprocess.run([nm, str(image)], capture_output=True, text=True).stdout
-        assert "printf" not in syms
-
-
-@needs_qemu
-@pytest.mark.parametrize("board", QEMU_BOARDS)
-def test_systick_calibration(images, stream, board):
-    run = pil.run_firmware(images(board), board, stream[:100], MOVES[:1], icount=True)
+@pytest.mark.parametrize("name", QEMU_IMAGES)
+def test_systick_calibration(runs, name):
+    run = runs(name)
+    board = pil.IMAGES[name].board
     assert run.instructions_per_tick == pytest.approx(INSN_PER_TICK[board], rel=2e-3)
 
 
 @needs_qemu
-def test_budget_cortex_m4f_float(images, stream):
-    run = pil.run_firmware(images("mps2-an386"), "mps2-an386", stream, MOVES, icount=True)
-    assert run.insn_per_step <= 600, run.log
-    assert run.max_block_insn_per_step <= 600, run.log
+@pytest.mark.parametrize("name", [n for n in QEMU_IMAGES if pil.IMAGES[n].insn_target])
+def test_instruction_budget(images, runs, fw_stream, name):
+    spec = pil.IMAGES[name]
+    row = pil.budget_row(images(name), fw_stream, run=runs(name))
+    message = (f"{row.insn_mean:.0f} mean, {row.insn_max:.0f} max instructions per step "
+               f"(target {spec.insn_target})")
+    if not row.insn_ok:
+        _xfail_fixed_budget(spec, message)
+    assert row.insn_ok, message
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-size") is None,
+                    reason="arm-none-eabi-size is not installed")
+@pytest.mark.parametrize("name", [n for n in QEMU_IMAGES if pil.IMAGES[n].insn_target])
+def test_controller_flash_and_ram(images, name):
+    image = images(name)
+    ctl = pil.image_sizes(image.ctl_only) - pil.image_sizes(image.no_ctl)
+    message = f"controller: {ctl.flash} B flash, {ctl.ram} B RAM (16384 / 2048)"
+    ok = ctl.flash <= pil.CONTROLLER_FLASH_BUDGET and ctl.ram <= pil.CONTROLLER_RAM_BUDGET
+    if not ok:
+        _xfail_fixed_budget(image.spec, message)
+    assert ok, message
+    assert ctl.flash > 1000 and ctl.ram > 0, message  # not a vacuous difference
 
 
 @needs_qemu
-@pytest.mark.xfail(strict=False, reason="needs the tuned fixed-point controller: the generic "
-                   "ServoController<Fixed<16>> measures ~2060 instructions per step")
-def test_budget_cortex_m3_fixed(images, stream):
-    run = pil.run_firmware(images("mps2-an385", "fixed"), "mps2-an385", stream, MOVES,
-                           icount=True)
-    assert run.exit_status == 0, run.log
-    assert run.insn_per_step <= 1500, run.log
+def test_budget_command_prints_the_table(images, capsys, monkeypatch):
+    from crane_servo.cli import main
+
+    images("an386-float")  # built under BUILD_ROOT/fw-pytest-an386-float
+    monkeypatch.setenv("CRANE_SERVO_SOURCE", str(REPO))
+    code = main(["budget", "--board", "mps2-an386", "--build-root", str(BUILD_ROOT),
+                 "--prefix", "fw-pytest-"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "| an386-float | Cortex-M4F, hard float | float |" in out
+    assert "insn/step mean" in out and "controller flash" in out
 
 
-@pytest.mark.parametrize("board,scalar", [
-    ("mps2-an386", "float"),
-    pytest.param("mps2-an385", "fixed", marks=pytest.mark.xfail(
-        strict=False, reason="generic ServoController<Fixed<16>> is ~24 KiB of code")),
-])
-def test_controller_size(images, board, scalar):
-    if shutil.which("arm-none-eabi-size") is None:
-        pytest.fail("arm-none-eabi-size is needed")
-    lib = images(board, scalar).with_name("libcrane_servo_ctl.a")
-    size = pil.image_sizes(lib)
-    assert size["flash"] <= 16 * 1024, size
-    assert size["ram"] <= 2 * 1024, size
+@needs_qemu
+def test_pil_command_reports_max_du(images, capsys, monkeypatch):
+    from crane_servo.cli import main
+
+    images("an386-float")
+    monkeypatch.setenv("CRANE_SERVO_SOURCE", str(REPO))
+    code = main(["pil", "--board", "mps2-an386", "--build-root", str(BUILD_ROOT),
+                 "--prefix", "fw-pytest-", "--samples", "1600"])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "an386-float" in out and "0.000e+00 V" in out and "pass" in out

@@ -1,0 +1,205 @@
+// The per-quantity fixed-point controller ServoController<PaperFixed> (numerics.hpp,
+// fixed_formats_paper.hpp) against the double controller: tracking on the ideal linear plant,
+// LSPB landing, faults, format-range refusal, no saturation, the Newton division, and the
+// cs_*_q C ABI.
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "crane_servo/crane_servo.h"
+#include "crane_servo/servo.hpp"
+#include "paper_config.hpp"
+
+namespace {
+
+using crane_servo::Axes;
+using crane_servo::Config;
+using crane_servo::Fixed;
+using crane_servo::HoistZone;
+using crane_servo::PaperFixed;
+using crane_servo::ServoController;
+using crane_servo::Status;
+using Q = crane_servo::Numerics<PaperFixed>;
+
+Config<PaperFixed> fixed_config(const Config<double>& d)
+{
+    Config<PaperFixed> q;
+    EXPECT_EQ(crane_servo::convert_config(d, q), nullptr);
+    return q;
+}
+
+// Bounds of the tests below (measured values in the comments).
+constexpr double kVoltageBound = 1e-3;    // fixed vs double voltage, ideal plant (measured 2.9e-5)
+constexpr double kPositionBound = 1e-6;   // fixed vs double positions [m] (measured 1.6e-7)
+constexpr double kLandingBound = 1e-6;    // reference landing on the target [m] (measured < 1e-7)
+
+struct Pair {
+    ServoController<double> d;
+    ServoController<PaperFixed> q;
+    crane_servo_test::LinearPlant<double> plant_d;
+    crane_servo_test::LinearPlant<double> plant_q;
+
+    explicit Pair(const Config<double>& c)
+        : plant_d(c, 0.0, 0.3), plant_q(c, 0.0, 0.3)
+    {
+        EXPECT_EQ(d.configure(c), crane_servo::ConfigStatus::kOk);
+        EXPECT_EQ(q.configure(fixed_config(c)), crane_servo::ConfigStatus::kOk);
+        EXPECT_EQ(d.reset(0.0, 0.3), Status::kOk);
+        EXPECT_EQ(q.reset(Q::Position(0.0), Q::Position(0.3)), Status::kOk);
+    }
+};
+
+TEST(FixedController, TracksTheIdealModelLikeTheDoubleControllerOverFourTrips)
+{
+    crane_servo::reset_fixed_saturation_count();
+    const Config<double> c = crane_servo_test::paper_config_double();
+    Pair p(c);
+    const double targets[4][2] = {{0.45, 0.5}, {0.0, 0.3}, {0.45, 0.5}, {0.0, 0.3}};
+    double max_du = 0.0;
+    double max_dp = 0.0;
+    double max_track = 0.0;
+    for (int trip = 0; trip < 4; ++trip) {
+        const HoistZone zone = trip % 2 == 0 ? HoistZone::kAccelerating : HoistZone::kDecelerating;
+        ASSERT_EQ(p.d.start_move(targets[trip][0], targets[trip][1], zone), Status::kOk);
+        ASSERT_EQ(p.q.start_move(Q::Position(targets[trip][0]), Q::Position(targets[trip][1]), zone),
+                  Status::kOk);
+        EXPECT_EQ(p.q.sequencer().travel_profile().blend_samples(),
+                  p.d.sequencer().travel_profile().blend_samples());
+        EXPECT_EQ(p.q.sequencer().hoist_profile().cruise_samples(),
+                  p.d.sequencer().hoist_profile().cruise_samples());
+        for (std::uint32_t j = 0; j < c.n_final + c.n_correction; ++j) {
+            // A small, smooth swing so that every term of the disturbance is exercised.
+            const double theta = 0.02 * std::sin(0.01 * (trip * (c.n_final + c.n_correction) + j));
+            Axes<double> ud;
+            Axes<Q::Voltage> uq;
+            const auto& sd = p.plant_d.state;
+            const auto& sq = p.plant_q.state;
+            ASSERT_EQ(p.d.step(sd.position(0), sd.position(1), theta, ud), Status::kOk);
+            ASSERT_EQ(p.q.step(Q::Position(sq.position(0)), Q::Position(sq.position(1)),
+                               Q::Angle(theta), uq),
+                      Status::kOk);
+            const Axes<double> uqd(uq(0).to_double(), uq(1).to_double());
+            max_du = std::fmax(max_du, (uqd - ud).abs().maxCoeff());
+            const auto& fq = p.q.signals().fd_hat;
+            p.plant_d.update(ud, p.d.signals().fd_hat);
+            p.plant_q.update(uqd, Axes<double>(fq(0).to_double(), fq(1).to_double()));
+            max_dp = std::fmax(max_dp, (sq.position - sd.position).abs().maxCoeff());
+            const auto& rq = p.q.signals().reference.position;
+            max_track = std::fmax(
+                max_track, std::fabs(rq(0).to_double() - p.d.signals().reference.position(0)));
+        }
+        const auto& ref = p.q.reference().position;
+        EXPECT_NEAR(ref(0).to_double(), targets[trip][0], kLandingBound);
+        EXPECT_NEAR(ref(1).to_double(), targets[trip][1], kLandingBound);
+    }
+    std::printf("fixed vs double on the ideal plant: max |du| = %.3e V, max |dx| = %.3e m, "
+                "max |dx_rm| = %.3e m\n", max_du, max_dp, max_track);
+    EXPECT_LT(max_du, kVoltageBound);
+    EXPECT_LT(max_dp, kPositionBound);
+    EXPECT_LT(max_track, kPositionBound);
+    EXPECT_EQ(crane_servo::fixed_saturation_count(), 0U);
+}
+
+TEST(FixedController, FaultsBehaveAsInDouble)
+{
+    const Config<double> c = crane_servo_test::paper_config_double();
+    Pair p(c);
+    Axes<double> ud;
+    Axes<Q::Voltage> uq;
+    // Rope too short, then latched.
+    EXPECT_EQ(p.d.step(0.0, 0.01, 0.0, ud), Status::kFault);
+    EXPECT_EQ(p.q.step(Q::Position(0.0), Q::Position(0.01), Q::Angle(0.0), uq), Status::kFault);
+    EXPECT_EQ(p.q.signals().faults, p.d.signals().faults);
+    EXPECT_EQ(uq(0).raw(), 0);
+    EXPECT_EQ(p.d.step(0.0, 0.3, 0.0, ud), Status::kFault);
+    EXPECT_EQ(p.q.step(Q::Position(0.0), Q::Position(0.3), Q::Angle(0.0), uq), Status::kFault);
+    EXPECT_EQ(p.q.signals().faults, p.d.signals().faults);
+    // Swing limit.
+    ASSERT_EQ(p.d.reset(0.0, 0.3), Status::kOk);
+    ASSERT_EQ(p.q.reset(Q::Position(0.0), Q::Position(0.3)), Status::kOk);
+    EXPECT_EQ(p.d.step(0.0, 0.3, 1.6, ud), Status::kFault);
+    EXPECT_EQ(p.q.step(Q::Position(0.0), Q::Position(0.3), Q::Angle(1.6), uq), Status::kFault);
+    EXPECT_EQ(p.q.signals().faults, p.d.signals().faults);
+    // Moves refused alike.
+    ASSERT_EQ(p.q.reset(Q::Position(0.0), Q::Position(0.3)), Status::kOk);
+    EXPECT_EQ(p.q.start_move(Q::Position(0.0), Q::Position(0.7), HoistZone::kAccelerating),
+              Status::kRopeTarget);
+    EXPECT_EQ(p.q.start_move(Q::Position(3.5), Q::Position(0.3), HoistZone::kAccelerating),
+              Status::kProfileTooLong);
+}
+
+TEST(FixedController, RefusesAConfigValueOutsideItsFormat)
+{
+    Config<double> c = crane_servo_test::paper_config_double();
+    c.hoist.k_pos = 1e5;  // GainPos holds |k| < 2^14
+    Config<PaperFixed> q;
+    const char* bad = crane_servo::convert_config(c, q);
+    ASSERT_NE(bad, nullptr);
+    EXPECT_NE(std::string(bad).find("hoist.k_pos"), std::string::npos);
+
+    cs_config_d cd{};
+    const Config<double> d = crane_servo_test::paper_config_double();
+    cd.ts = d.ts;
+    cd.mass = d.mass;
+    cd.gravity = d.gravity;
+    cd.k_theta = d.k_theta;
+    cd.rope_min = d.rope_min;
+    cd.rope_max = 10.0;  // valid in double, beyond the position format
+    cd.swing_limit = d.swing_limit;
+    cd.n_final = d.n_final;
+    cd.n_correction = d.n_correction;
+    cd.enforce_passivity = 1;
+    const auto axis = [](const crane_servo::AxisConfig<double>& a) {
+        return cs_axis_config_d{a.a,  a.b,      a.bd,     a.k_pos, a.k_vel,     a.l_pos,    a.l_vel,
+                                a.c,  a.alpha1, a.alpha2, a.u_max, a.accel_max, a.speed_max};
+    };
+    cd.travel = axis(d.travel);
+    cd.hoist = axis(d.hoist);
+    EXPECT_EQ(cs_validate_d(&cd), CS_OK);
+    EXPECT_EQ(cs_validate_q(&cd), CS_ERR_CONFIG);
+    EXPECT_NE(std::string(cs_last_error()).find("rope_max"), std::string::npos);
+
+    cd.rope_max = d.rope_max;
+    ASSERT_EQ(cs_validate_q(&cd), CS_OK);
+    std::vector<unsigned char> raw(cs_storage_size_q() + cs_storage_align());
+    void* storage = raw.data() + (cs_storage_align() -
+                                  reinterpret_cast<std::uintptr_t>(raw.data()) % cs_storage_align()) %
+                                     cs_storage_align();
+    cs_controller_q* h = nullptr;
+    ASSERT_EQ(cs_init_q(storage, cs_storage_size_q(), &cd, &h), CS_OK);
+    ASSERT_EQ(cs_reset_q(h, 0.0, 0.3), CS_OK);
+    double u[2] = {1.0, 1.0};
+    EXPECT_EQ(cs_step_q(h, 0.0, 0.3, 0.0, u), CS_OK);
+    EXPECT_EQ(cs_step_q(h, 1e9, 0.3, 0.0, u), CS_FAULT);  // outside the format: a fault
+    cs_signals_d s{};
+    ASSERT_EQ(cs_signals_get_q(h, &s), CS_OK);
+    EXPECT_EQ(s.faults, static_cast<std::uint32_t>(CS_FAULT_NONFINITE));
+    EXPECT_EQ(u[0], 0.0);
+    ASSERT_EQ(cs_reset_q(h, 0.0, 0.3), CS_OK);
+    EXPECT_EQ(cs_step_q(h, 0.0, 0.3, NAN, u), CS_FAULT);
+    ASSERT_EQ(cs_reset_q(h, 0.0, 0.3), CS_OK);
+    EXPECT_EQ(cs_step_q(h, 0.0, 1e9, 0.0, u), CS_FAULT);
+    ASSERT_EQ(cs_signals_get_q(h, &s), CS_OK);
+    EXPECT_EQ(s.faults, static_cast<std::uint32_t>(CS_FAULT_ROPE_LENGTH));
+    EXPECT_EQ(cs_reset_q(h, 1e9, 0.3), CS_ERR_MOVE);
+    EXPECT_EQ(cs_start_move_q(h, 1e9, 0.3, CS_HOIST_ACCELERATING), CS_ERR_MOVE);
+}
+
+TEST(FixedController, NewtonDivisionIsWithinAFewLsb)
+{
+    using A = Q::Acceleration;
+    using T = Q::Trig;
+    double worst = 0.0;
+    for (int i = 1; i <= 2000; ++i) {
+        const double c = 0.05 + 0.95 * i / 2000.0;  // cos over (0.05, 1]
+        const double a = 0.01 * std::sin(0.37 * i);
+        const A q = crane_servo::num::div<A>(Fixed<Q::Acceleration::frac_bits>(a), T(c));
+        const double exact = Fixed<Q::Acceleration::frac_bits>(a).to_double() / T(c).to_double();
+        worst = std::fmax(worst, std::fabs(q.to_double() - exact) / A::epsilon().to_double());
+    }
+    EXPECT_LE(worst, 5.0);
+}
+
+}  // namespace

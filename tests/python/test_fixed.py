@@ -1,0 +1,121 @@
+"""The fixed-point controller (C ABI cs_*_q) closing the loop on the simulated crane.
+
+The acceptance numbers of the plant issue for every trip of both runs, no saturation of any
+fixed-point intermediate, the voltages within a measured bound of the double controller on
+the same measurement stream, and the checked-in formats header up to date.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from crane_servo import binding, parity
+from crane_servo.errors import LibraryError
+from crane_servo.experiment import paper_experiment
+from pathlib import Path
+
+from crane_servo.fixed_formats import DEFAULT_HEADER, derive_formats, render_formats_header
+
+REPO = Path(__file__).resolve().parents[2]
+
+# Measured 3.1e-4 V (travel) and 1.0e-4 V (hoist) on the recorded paper stream.
+FIXED_VS_DOUBLE_BOUND_V = 2e-3
+
+
+@pytest.fixture(scope="module")
+def fixed_runs(gains):
+    binding.reset_fixed_saturations()
+    runs = paper_experiment(gains, backend="library", scalar="fixed")
+    return runs, binding.fixed_saturations()
+
+
+@pytest.fixture(scope="module")
+def double_runs(gains):
+    return paper_experiment(gains, backend="library", scalar="double")
+
+
+def _trips(runs):
+    return [t for run in runs.values() for t in run.trips]
+
+
+def test_fixed_meets_the_acceptance_numbers(fixed_runs):
+    runs, _ = fixed_runs
+    assert set(runs) == {"swing_control", "no_swing_control"}
+    for run in runs.values():
+        assert run.faults == 0 and len(run.trips) == 4
+    for t in _trips(runs):
+        assert max(t.max_abs_voltage_x_v, t.max_abs_voltage_l_v) <= 24.0
+        assert t.final_error_x_mm <= 0.2
+        assert t.final_error_l_mm <= 0.1
+        assert t.max_tracking_error_x_mm <= 2.0
+        assert t.max_tracking_error_l_mm <= 2.0
+    with_sc = max(t.max_swing_deg for t in runs["swing_control"].trips)
+    without = max(t.max_swing_deg for t in runs["no_swing_control"].trips)
+    assert with_sc <= 0.75 * without
+
+
+def test_no_fixed_point_intermediate_saturates_in_the_experiment(fixed_runs):
+    _, saturations = fixed_runs
+    assert saturations == 0
+
+
+def test_fixed_voltages_stay_near_the_double_controller(gains, stream):
+    u_double = parity.replay(gains.config, stream, "library", "double")
+    binding.reset_fixed_saturations()
+    u_fixed = parity.replay(gains.config, stream, "library", "fixed")
+    assert binding.fixed_saturations() == 0
+    diff = np.abs(u_fixed - u_double).max(axis=0)
+    print(f"fixed vs double on the recorded stream: max |du| = {diff[0]:.3e} V (travel), "
+          f"{diff[1]:.3e} V (hoist)")
+    assert diff.max() <= FIXED_VS_DOUBLE_BOUND_V
+
+
+def test_formats_header_is_up_to_date(gains, double_runs):
+    text = render_formats_header(derive_formats(gains, double_runs))
+    assert (REPO / DEFAULT_HEADER).read_text() == text, (
+        "include/crane_servo/fixed_formats_paper.hpp is stale: run "
+        "`python -m crane_servo.fixed_formats`")
+
+
+def test_formats_cover_the_ranges_with_margin(gains, double_runs):
+    formats = derive_formats(gains, double_runs, margin=4.0)
+    for name, bits in formats.bits().items():
+        r = getattr(formats, name)
+        assert 0 <= bits <= 31
+        if bits < 31 and name != "trig":
+            assert r.limit >= 4.0 * r.max_abs * 0.999, name
+    assert formats.trig.frac_bits == 30  # holds 1.0 exactly
+
+
+def test_config_value_out_of_format_is_refused(gains):
+    bad = gains.config.replace(rope_max=10.0)  # valid in double, beyond the position format
+    binding.LibraryController(bad, "double")
+    with pytest.raises(LibraryError) as err:
+        binding.LibraryController(bad, "fixed")
+    assert "rope_max" in str(err.value) and "fixed-point format" in str(err.value)
+
+
+def test_measurement_outside_its_format_faults(gains):
+    ctl = binding.LibraryController(gains.config, "fixed")
+    start = gains.trajectories
+    ctl.reset(start.travel.start, start.hoist.start)
+    u, s = ctl.step(100.0, start.hoist.start, 0.0)  # x beyond the position format
+    assert ctl.faulted and s["faults"] & 1 and np.all(u == 0.0)
+    ctl.reset(start.travel.start, start.hoist.start)
+    u, s = ctl.step(start.travel.start, 1e3, 0.0)
+    assert ctl.faulted and s["faults"] & 2
+    ctl.reset(start.travel.start, start.hoist.start)
+    u, s = ctl.step(start.travel.start, start.hoist.start, float("nan"))
+    assert ctl.faulted and s["faults"] & 1
+    ctl.reset(start.travel.start, start.hoist.start)
+    u, s = ctl.step(start.travel.start, start.hoist.start, 50.0)
+    assert ctl.faulted and s["faults"] & 4
+
+
+def test_double_and_float_keep_working(gains):
+    for scalar in ("double", "float"):
+        ctl = binding.LibraryController(gains.config, scalar)
+        ctl.reset(0.0, 0.3)
+        u, _ = ctl.step(0.0, 0.3, 0.0)
+        assert u.shape == (2,)
