@@ -1,6 +1,6 @@
 """Benchmarks that print their figures (``crane-servo bench``); no timed assertions anywhere.
 
-Figures: the C++ step in ns (double, float; ``cs_step_many`` over a recorded stream, so the
+Figures: the C++ step in ns (double, float, fixed point; ``cs_step_many`` over a recorded stream, so the
 binding's cost is amortised away), one binding call (``cs_step`` through cffi), the Python
 twin step in µs, their ratio, and the real-time factor of the full paper experiment (two
 runs of four trips) with each plant integrator.
@@ -74,7 +74,7 @@ def run_benchmarks(quick: bool = False) -> Sequence[str]:
     lines = [f"benchmarks ({n} controller steps per stream, best of {repeat})"]
 
     step_ns = {}
-    for scalar in ("double", "float"):
+    for scalar in ("double", "float", "fixed"):
         step_ns[scalar] = _step_many_ns(gains, stream, scalar, repeat)
         lines.append(f"  C++ step, {scalar:<6} (cs_step_many):   {step_ns[scalar]:9.1f} ns")
     call_ns = _binding_call_ns(gains, stream, repeat)

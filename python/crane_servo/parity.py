@@ -76,28 +76,32 @@ def replay(config: ControllerConfig, stream: MeasurementStream, backend: Backend
 
 @dataclass(frozen=True)
 class ParityResult:
-    """Largest voltage differences against the Python twin [V]."""
+    """Largest voltage differences between implementations on one stream [V]."""
 
     samples: int
     double_vs_twin: float
     float_vs_twin: float
     float_vs_double: float
+    fixed_vs_double: float
 
     def lines(self) -> Sequence[str]:
         """Return a human-readable report."""
         return [f"parity over {self.samples} samples (4 trips, recorded closed-loop stream):",
                 f"  library double vs Python twin: max |du| = {self.double_vs_twin:.3e} V",
                 f"  library float  vs Python twin: max |du| = {self.float_vs_twin:.3e} V",
-                f"  library float  vs double:      max |du| = {self.float_vs_double:.3e} V"]
+                f"  library float  vs double:      max |du| = {self.float_vs_double:.3e} V",
+                f"  library fixed  vs double:      max |du| = {self.fixed_vs_double:.3e} V"]
 
 
 def compare(gains: Gains, stream: MeasurementStream | None = None) -> ParityResult:
-    """Replay one stream through the twin and the library in double and float."""
+    """Replay one stream through the twin and the library in double, float and fixed point."""
     stream = stream or record_stream(gains)
     twin = replay(gains.config, stream, "python")
     lib_d = replay(gains.config, stream, "library", "double")
     lib_f = replay(gains.config, stream, "library", "float")
+    lib_q = replay(gains.config, stream, "library", "fixed")
     return ParityResult(samples=stream.y.shape[0],
                         double_vs_twin=float(np.max(np.abs(lib_d - twin))),
                         float_vs_twin=float(np.max(np.abs(lib_f - twin))),
-                        float_vs_double=float(np.max(np.abs(lib_f - lib_d))))
+                        float_vs_double=float(np.max(np.abs(lib_f - lib_d))),
+                        fixed_vs_double=float(np.max(np.abs(lib_q - lib_d))))

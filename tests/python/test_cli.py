@@ -26,3 +26,10 @@ def test_paper_prints_the_metric_table_and_writes_the_summary(tmp_path, capsys):
 def test_errors_of_the_package_become_exit_code_2(capsys):
     assert main(["paper", "--out", "/dev/null/x", "--backend", "python", "--scalar", "float"]) == 2
     assert "double only" in capsys.readouterr().err
+
+
+def test_parity_reports_every_implementation(capsys):
+    assert main(["parity"]) == 0
+    out = capsys.readouterr().out
+    for name in ("double vs Python twin", "float  vs Python twin", "fixed  vs double"):
+        assert name in out
