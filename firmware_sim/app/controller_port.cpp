@@ -9,10 +9,14 @@
 #include "crane_servo_gains.h"
 
 /* The gains header (written by `crane-servo design`; default config/crane_servo_gains.h)
- * defines the configuration as `crane_servo_gains_d` (cs_config_d) and `crane_servo_gains_f`
- * (cs_config_f), plus CRANE_SERVO_GAINS_TS. The firmware converts crane_servo_gains_d to its
- * scalar once at boot (constant-folded for float: double -> float is what the library's own
- * float configuration does, so the image and the library run the same numbers). */
+ * defines the configuration as `crane_servo_gains_d` (cs_config_d, constexpr in C++) and
+ * `crane_servo_gains_f` (cs_config_f), plus CRANE_SERVO_GAINS_TS. The firmware converts
+ * crane_servo_gains_d to its scalar, validates it and derives the controller's coefficients AT
+ * COMPILE TIME (crane_servo::prepare() is a constant expression): a value that does not fit its
+ * fixed-point format or a rule the configuration breaks is a build error (static_assert), and
+ * the image links no conversion, validation or derivation code (no soft double at boot). The
+ * values are those the library computes at run time (double -> float is what the library's own
+ * float configuration does), so the image and the library run the same numbers. */
 #ifndef CRANE_SERVO_GAINS_TS
 #error "crane_servo_gains.h must define CRANE_SERVO_GAINS_TS and crane_servo_gains_d"
 #endif
@@ -39,8 +43,8 @@ Controller g_controller;
 /* The header's double configuration as Config<double>; convert_config() then gives every field
  * its type in Config<Scalar> (one rounding each: for float exactly the library's own double ->
  * float conversion; for fixed point the field's Q format, refused if a value does not fit). */
-crane_servo::AxisConfig<double> axis_config(const cs_axis_config_d& a) {
-    crane_servo::AxisConfig<double> c;
+constexpr crane_servo::AxisConfig<double> axis_config(const cs_axis_config_d& a) {
+    crane_servo::AxisConfig<double> c{};
     c.a = a.a;
     c.b = a.b;
     c.bd = a.bd;
@@ -57,9 +61,9 @@ crane_servo::AxisConfig<double> axis_config(const cs_axis_config_d& a) {
     return c;
 }
 
-crane_servo::Config<double> gains_config() {
+constexpr crane_servo::Config<double> gains_config() {
     const cs_config_d& g = crane_servo_gains_d;
-    crane_servo::Config<double> c;
+    crane_servo::Config<double> c{};
     c.ts = g.ts;
     c.mass = g.mass;
     c.gravity = g.gravity;
@@ -74,6 +78,27 @@ crane_servo::Config<double> gains_config() {
     c.hoist = axis_config(g.hoist);
     return c;
 }
+
+/* The header's configuration in Config<Scalar> (convert_config: nullptr when every value fits
+ * its format), validated with its derived coefficients (prepare), all at compile time. */
+struct Converted {
+    crane_servo::Config<Scalar> config{};
+    const char* refused = nullptr;
+};
+
+constexpr Converted convert_gains() {
+    Converted r{};
+    r.refused = crane_servo::convert_config(gains_config(), r.config);
+    return r;
+}
+
+constexpr Converted kConverted = convert_gains();
+static_assert(kConverted.refused == nullptr,
+              "a value of crane_servo_gains.h does not fit its fixed-point format");
+
+constexpr crane_servo::PreparedConfig<Scalar> kPrepared = crane_servo::prepare(kConverted.config);
+static_assert(kPrepared.status == crane_servo::ConfigStatus::kOk,
+              "crane_servo_gains.h: the configuration breaks a rule of crane_servo::validate()");
 
 /* crane_servo::Status -> cs_status (crane_servo.h). */
 int to_cs_status(crane_servo::Status s) {
@@ -104,21 +129,13 @@ constexpr double kCountResolution[3] = {CRANE_SERVO_GAINS_ENCODER_X_M_PER_COUNT,
 
 }  // namespace
 
-/* A configuration value that does not fit its fixed-point format: 1 + this code. */
-constexpr int kConvertRefused = 200;
-
 int configure() {
-    crane_servo::Config<Scalar> c;
-    if (crane_servo::convert_config(gains_config(), c) != nullptr) {
-        return 1 + kConvertRefused;
-    }
-    const crane_servo::ConfigStatus s = g_controller.configure(c);
+    const crane_servo::ConfigStatus s = g_controller.configure(kPrepared);
     return s == crane_servo::ConfigStatus::kOk ? 0 : 1 + static_cast<int>(s);
 }
 
 const char* configure_message(int code) {
     if (code == 0) return "";
-    if (code == 1 + kConvertRefused) return "a configuration value does not fit its fixed-point format";
     return crane_servo::message(static_cast<crane_servo::ConfigStatus>(code - 1));
 }
 

@@ -184,8 +184,22 @@ Eigen::Matrix<S, 2, 2> observer_error_matrix(const AxisConfig<S>& axis, S ts)
 
 namespace detail {
 
+// is_schur_stable() of [[m00, m01], [m10, m11]] written out (usable in a constant expression;
+// the same operations in the same order as the Eigen form).
 template <typename S>
-bool axis_is_finite(const AxisConfig<S>& axis)
+constexpr bool schur_stable_2x2(S m00, S m01, S m10, S m11)
+{
+    const S a1 = -(m00 + m11);
+    const S a0 = m00 * m11 - m01 * m10;
+    const S zero = lit<S>(0.0);
+    const S one = lit<S>(1.0);
+    const S abs_a0 = a0 < zero ? -a0 : a0;
+    const S abs_a1 = a1 < zero ? -a1 : a1;
+    return abs_a0 < one && abs_a1 < one + a0;
+}
+
+template <typename S>
+constexpr bool axis_is_finite(const AxisConfig<S>& axis)
 {
     const S values[] = {axis.a,      axis.b,      axis.bd,     axis.k_pos, axis.k_vel,
                         axis.l_pos,  axis.l_vel,  axis.c,      axis.alpha1, axis.alpha2,
@@ -199,7 +213,7 @@ bool axis_is_finite(const AxisConfig<S>& axis)
 }
 
 template <typename S>
-ConfigStatus validate_axis(const AxisConfig<S>& axis, S ts, ConfigStatus first)
+constexpr ConfigStatus validate_axis(const AxisConfig<S>& axis, S ts, ConfigStatus first)
 {
     const S zero = lit<S>(0.0);
     const auto fail = [first](AxisRule rule) { return axis_status(first, rule); };
@@ -210,14 +224,19 @@ ConfigStatus validate_axis(const AxisConfig<S>& axis, S ts, ConfigStatus first)
     if (!(axis.u_max > zero)) return fail(AxisRule::kVoltageLimit);
     if (!(axis.accel_max > zero)) return fail(AxisRule::kAccelLimit);
     if (!(axis.speed_max > zero)) return fail(AxisRule::kSpeedLimit);
-    if (!is_schur_stable(closed_loop_matrix(axis, ts))) return fail(AxisRule::kClosedLoop);
-    if (!is_schur_stable(observer_error_matrix(axis, ts))) return fail(AxisRule::kObserver);
+    // closed_loop_matrix() and observer_error_matrix(), entry by entry.
+    if (!schur_stable_2x2(lit<S>(1.0), ts, -axis.b * axis.k_pos, axis.a - axis.b * axis.k_vel)) {
+        return fail(AxisRule::kClosedLoop);
+    }
+    if (!schur_stable_2x2(lit<S>(1.0) - axis.l_pos, ts, -axis.l_vel, axis.a)) {
+        return fail(AxisRule::kObserver);
+    }
     return ConfigStatus::kOk;
 }
 
 // Every rule of docs/algorithm.md "Configuration" in the scalar S itself.
 template <typename S>
-ConfigStatus validate_uniform(const Config<S>& c)
+constexpr ConfigStatus validate_uniform(const Config<S>& c)
 {
     using T = ScalarTraits<S>;
     const S scalars[] = {c.ts, c.mass, c.gravity, c.k_theta, c.rope_min, c.rope_max,
@@ -263,7 +282,7 @@ ConfigStatus validate_uniform(const Config<S>& c)
 // success, else a message naming the first field whose value does not fit its format (fixed
 // point only; `out` is then partly written). Finiteness and the rules are validate()'s job.
 template <typename To, typename From>
-const char* convert_config(const Config<From>& in, Config<To>& out)
+constexpr const char* convert_config(const Config<From>& in, Config<To>& out)
 {
     const char* bad = nullptr;
     const auto put = [&bad](auto& to, auto from, const char* message) {
@@ -320,46 +339,102 @@ const char* convert_config(const Config<From>& in, Config<To>& out)
 
 // The exact values of a configuration in the arithmetic of configuration time.
 template <typename S>
-Config<typename Numerics<S>::Real> to_real_config(const Config<S>& c)
+constexpr Config<typename Numerics<S>::Real> to_real_config(const Config<S>& c)
 {
-    Config<typename Numerics<S>::Real> r;
+    Config<typename Numerics<S>::Real> r{};
     convert_config(c, r);  // cannot fail: the target is an IEEE type
     return r;
+}
+
+// Coefficients the controller derives from a configuration (divisions and products of
+// configuration values, done once, never in the step), in N::Real and rounded once each to
+// their quantity types.
+template <typename S>
+struct DerivedCoefficients {
+    using N = Numerics<S>;
+    typename N::FfPhi phi[2]{};        // (1 - a)/b          feedforward (eq 19), per axis
+    typename N::FfGamma gamma[2]{};    // Ts/b
+    typename N::FfLambda lambda[2]{};  // bd/b
+    typename N::MassC cm[2]{};         // c m                computed disturbance (eqs 4-5)
+    typename N::InvTime inv_ts{};      // 1/Ts               swing rate (fixed point)
+    typename N::Real half_correction_time{};     // (n_correction/2) Ts (IEEE types)
+    typename N::InvTime inv_half_correction_time{};  // its reciprocal (fixed point)
+};
+
+namespace detail {
+// The formulas of DerivedCoefficients, shared with the components' own configure().
+template <typename R>
+constexpr R feedforward_phi(R a, R b) { return (lit<R>(1.0) - a) / b; }
+template <typename R>
+constexpr R feedforward_gamma(R ts, R b) { return ts / b; }
+template <typename R>
+constexpr R feedforward_lambda(R bd, R b) { return bd / b; }
+template <typename R>
+constexpr R half_correction_time(std::uint32_t n_correction, R ts)
+{
+    return ScalarTraits<R>::from_count(n_correction / 2U) * ts;
+}
+}  // namespace detail
+
+// Computes the derived coefficients of a configuration into `out`: nullptr if all fit their
+// formats (always for IEEE types), else a message naming the first that does not.
+template <typename S>
+constexpr const char* derive(const Config<S>& config, DerivedCoefficients<S>& out)
+{
+    using N = Numerics<S>;
+    using R = typename N::Real;
+    const R ts = num::to_real(config.ts);
+    const R mass = num::to_real(config.mass);
+    const AxisConfig<S>* axes[2] = {&config.travel, &config.hoist};
+    for (int i = 0; i < 2; ++i) {
+        const AxisConfig<S>& a = *axes[i];
+        const R phi = detail::feedforward_phi(num::to_real(a.a), num::to_real(a.b));
+        const R gamma = detail::feedforward_gamma(ts, num::to_real(a.b));
+        const R lambda = detail::feedforward_lambda(num::to_real(a.bd), num::to_real(a.b));
+        const R cm = num::to_real(a.c) * mass;
+        if (!num::fits<typename N::FfPhi>(static_cast<double>(phi))) {
+            return "derived coefficient phi = (1 - a)/b does not fit its fixed-point format";
+        }
+        if (!num::fits<typename N::FfGamma>(static_cast<double>(gamma))) {
+            return "derived coefficient gamma = Ts/b does not fit its fixed-point format";
+        }
+        if (!num::fits<typename N::FfLambda>(static_cast<double>(lambda))) {
+            return "derived coefficient lambda = bd/b does not fit its fixed-point format";
+        }
+        if (!num::fits<typename N::MassC>(static_cast<double>(cm))) {
+            return "derived coefficient c * mass does not fit its fixed-point format";
+        }
+        out.phi[i] = num::from_real<typename N::FfPhi>(phi);
+        out.gamma[i] = num::from_real<typename N::FfGamma>(gamma);
+        out.lambda[i] = num::from_real<typename N::FfLambda>(lambda);
+        out.cm[i] = num::from_real<typename N::MassC>(cm);
+    }
+    const R inv_ts = R(1) / ts;
+    if (!num::fits<typename N::InvTime>(static_cast<double>(inv_ts))) {
+        return "derived coefficient 1/ts does not fit its fixed-point format";
+    }
+    const R half = detail::half_correction_time(config.n_correction, ts);
+    const R inv_half = R(1) / half;
+    if (!num::fits<typename N::InvTime>(static_cast<double>(inv_half))) {
+        return "derived coefficient 1/(n_correction/2 * ts) does not fit its fixed-point format";
+    }
+    out.inv_ts = num::from_real<typename N::InvTime>(inv_ts);
+    out.half_correction_time = half;
+    out.inv_half_correction_time = num::from_real<typename N::InvTime>(inv_half);
+    return nullptr;
 }
 
 // Coefficients the controller derives at configuration time that must fit their formats (fixed
 // point): nullptr if all do, else a message naming the first that does not.
 template <typename S>
-const char* derived_format_violation(const Config<S>& config)
+constexpr const char* derived_format_violation(const Config<S>& config)
 {
-    using N = Numerics<S>;
-    if constexpr (!N::kPerQuantity) {
+    if constexpr (!Numerics<S>::kPerQuantity) {
         (void)config;
         return nullptr;
     } else {
-        const Config<double> c = to_real_config(config);
-        const AxisConfig<double>* axes[2] = {&c.travel, &c.hoist};
-        for (const AxisConfig<double>* a : axes) {
-            if (!num::fits<typename N::FfPhi>((1.0 - a->a) / a->b)) {
-                return "derived coefficient phi = (1 - a)/b does not fit its fixed-point format";
-            }
-            if (!num::fits<typename N::FfGamma>(c.ts / a->b)) {
-                return "derived coefficient gamma = Ts/b does not fit its fixed-point format";
-            }
-            if (!num::fits<typename N::FfLambda>(a->bd / a->b)) {
-                return "derived coefficient lambda = bd/b does not fit its fixed-point format";
-            }
-            if (!num::fits<typename N::MassC>(a->c * c.mass)) {
-                return "derived coefficient c * mass does not fit its fixed-point format";
-            }
-        }
-        if (!num::fits<typename N::InvTime>(1.0 / c.ts)) {
-            return "derived coefficient 1/ts does not fit its fixed-point format";
-        }
-        if (!num::fits<typename N::InvTime>(1.0 / (static_cast<double>(c.n_correction / 2U) * c.ts))) {
-            return "derived coefficient 1/(n_correction/2 * ts) does not fit its fixed-point format";
-        }
-        return nullptr;
+        DerivedCoefficients<S> d{};
+        return derive(config, d);
     }
 }
 
@@ -367,7 +442,7 @@ const char* derived_format_violation(const Config<S>& config)
 // per-quantity fixed-point S the rules are checked in double on the exact values held, and
 // the coefficients derived from them must fit their formats (ConfigStatus::kFixedFormat).
 template <typename S>
-ConfigStatus validate(const Config<S>& c)
+constexpr ConfigStatus validate(const Config<S>& c)
 {
     if constexpr (Numerics<S>::kPerQuantity) {
         const ConfigStatus status = detail::validate_uniform(to_real_config(c));
@@ -377,6 +452,28 @@ ConfigStatus validate(const Config<S>& c)
     } else {
         return detail::validate_uniform(c);
     }
+}
+
+// A configuration with its validation status and derived coefficients: what configure() works
+// from. prepare() is a constant expression for a constant configuration, so a firmware can
+// validate and derive at compile time (static_assert on status) and link none of it.
+template <typename S>
+struct PreparedConfig {
+    Config<S> config{};
+    DerivedCoefficients<S> derived{};
+    ConfigStatus status{ConfigStatus::kNonFinite};
+};
+
+template <typename S>
+constexpr PreparedConfig<S> prepare(const Config<S>& config)
+{
+    PreparedConfig<S> p{};
+    p.config = config;
+    p.status = validate(config);
+    if (p.status == ConfigStatus::kOk && derive(config, p.derived) != nullptr) {
+        p.status = ConfigStatus::kFixedFormat;  // unreachable: validate() checked the formats
+    }
+    return p;
 }
 
 }  // namespace crane_servo

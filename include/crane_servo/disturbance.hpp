@@ -44,7 +44,13 @@ public:
 
     void configure(const Parameters& p)
     {
-        cm_ = num::from_real<MassC>(Axes<R>(num::to_real(p.c) * num::to_real(p.mass)));
+        configure(p, num::from_real<MassC>(Axes<R>(num::to_real(p.c) * num::to_real(p.mass))));
+    }
+
+    // With c m already derived (DerivedCoefficients::cm).
+    void configure(const Parameters& p, const Axes<MassC>& cm)
+    {
+        cm_ = cm;
         alpha1_ = p.alpha1;
         alpha2_ = p.alpha2;
         gravity_ = p.gravity;

@@ -6,6 +6,7 @@
 #define CRANE_SERVO_FEEDFORWARD_HPP
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/config.hpp"
 #include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
 
@@ -21,16 +22,26 @@ class Feedforward {
     using Voltage = typename N::Voltage;
 
 public:
-    // Divisions happen here, once, not in the step (in N::Real, rounded once per coefficient).
+    // Divisions happen here, once, not in the step (in N::Real, rounded once per coefficient;
+    // the formulas of DerivedCoefficients, config.hpp).
     void configure(const Axes<typename N::ModelA>& a, const Axes<typename N::ModelB>& b,
                    const Axes<typename N::ModelBd>& bd, typename N::Time ts)
     {
-        const Axes<R> ra = num::to_real(a);
-        const Axes<R> rb = num::to_real(b);
-        const Axes<R> rbd = num::to_real(bd);
-        phi_ = num::from_real<FfPhi>(Axes<R>((Axes<R>::Constant(lit<R>(1.0)) - ra) / rb));
-        gamma_ = num::from_real<FfGamma>(Axes<R>(Axes<R>::Constant(num::to_real(ts)) / rb));
-        lambda_ = num::from_real<FfLambda>(Axes<R>(rbd / rb));
+        const R rts = num::to_real(ts);
+        for (int i = 0; i < 2; ++i) {
+            const R rb = num::to_real(b(i));
+            phi_(i) = num::from_real<FfPhi>(detail::feedforward_phi(num::to_real(a(i)), rb));
+            gamma_(i) = num::from_real<FfGamma>(detail::feedforward_gamma(rts, rb));
+            lambda_(i) = num::from_real<FfLambda>(detail::feedforward_lambda(num::to_real(bd(i)), rb));
+        }
+    }
+
+    // The coefficients already derived (DerivedCoefficients).
+    void configure(const Axes<FfPhi>& phi, const Axes<FfGamma>& gamma, const Axes<FfLambda>& lambda)
+    {
+        phi_ = phi;
+        gamma_ = gamma;
+        lambda_ = lambda;
     }
 
     Axes<Voltage> update(const Axes<typename N::Velocity>& v_rm,

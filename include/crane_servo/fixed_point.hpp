@@ -102,24 +102,71 @@ constexpr void note_saturation() noexcept {
 #define CRANE_SERVO_FIXED_UNLIKELY(x) (x)
 #endif
 
-/* Clamp a 64-bit value into the symmetric int32 range, counting an event if it was outside. */
+#if defined(__GNUC__)
+#define CRANE_SERVO_FIXED_COLD __attribute__((noinline, cold))
+#else
+#define CRANE_SERVO_FIXED_COLD
+#endif
+
+/* The slow path of every saturation, shared out of line (one copy in the image instead of a
+ * counter update at every product): counts the event and returns the clamped value of v. */
+CRANE_SERVO_FIXED_COLD inline std::int32_t saturate_event(std::int64_t v) noexcept {
+    note_saturation();
+    return v > 0 ? kFixedMax : kFixedMin;
+}
+
+/* saturate_event in a constant expression (nothing is counted there). */
+constexpr std::int32_t saturated(std::int64_t v) noexcept {
+#if defined(CRANE_SERVO_FIXED_HAS_IS_CONSTANT_EVALUATED)
+    if (__builtin_is_constant_evaluated()) {
+        return v > 0 ? kFixedMax : kFixedMin;
+    }
+#endif
+    return saturate_event(v);
+}
+
+/* Clamp a 64-bit value into the symmetric int32 range, counting an event if it was outside.
+ * Fast path on the two words (no 64-bit constants): the high word is the sign extension of the
+ * low one, and the low one is not INT32_MIN. */
 constexpr std::int32_t saturate(std::int64_t v) noexcept {
-    if (CRANE_SERVO_FIXED_UNLIKELY(v > kFixedMax)) {
-        note_saturation();
-        return kFixedMax;
+    const std::int32_t lo = static_cast<std::int32_t>(static_cast<std::uint32_t>(v));
+    const std::int32_t hi = static_cast<std::int32_t>(v >> 32);
+    if (CRANE_SERVO_FIXED_UNLIKELY(hi != (lo >> 31) || lo == std::numeric_limits<std::int32_t>::min())) {
+        return saturated(v);
     }
-    if (CRANE_SERVO_FIXED_UNLIKELY(v < kFixedMin)) {
-        note_saturation();
-        return kFixedMin;
+    return lo;
+}
+
+/* a + b and a - b, saturating: the 32-bit overflow flag, and INT32_MIN kept out of the range. */
+constexpr std::int32_t add_sat(std::int32_t a, std::int32_t b) noexcept {
+#if defined(__GNUC__)
+    std::int32_t r = 0;
+    if (CRANE_SERVO_FIXED_UNLIKELY(__builtin_add_overflow(a, b, &r) ||
+                                   r == std::numeric_limits<std::int32_t>::min())) {
+        return saturated(std::int64_t{a} + b);
     }
-    return static_cast<std::int32_t>(v);
+    return r;
+#else
+    return saturate(std::int64_t{a} + b);
+#endif
+}
+constexpr std::int32_t sub_sat(std::int32_t a, std::int32_t b) noexcept {
+#if defined(__GNUC__)
+    std::int32_t r = 0;
+    if (CRANE_SERVO_FIXED_UNLIKELY(__builtin_sub_overflow(a, b, &r) ||
+                                   r == std::numeric_limits<std::int32_t>::min())) {
+        return saturated(std::int64_t{a} - b);
+    }
+    return r;
+#else
+    return saturate(std::int64_t{a} - b);
+#endif
 }
 
 /* Saturate an unsigned magnitude with a sign (negative != 0 means the value is -mag). */
 constexpr std::int32_t saturate_signed_mag(std::uint64_t mag, bool negative) noexcept {
     if (CRANE_SERVO_FIXED_UNLIKELY(mag > static_cast<std::uint64_t>(kFixedMax))) {
-        note_saturation();
-        return negative ? kFixedMin : kFixedMax;
+        return saturated(negative ? -1 : 1);
     }
     const std::int32_t m = static_cast<std::int32_t>(mag);
     return negative ? -m : m;
@@ -138,13 +185,8 @@ constexpr std::int64_t round_shift_right(std::int64_t v, int s) noexcept {
 /* v * 2^s for 0 <= s <= 62, saturated into the int32 range (the result is int32-ranged). */
 constexpr std::int32_t saturating_shift_left(std::int64_t v, int s) noexcept {
     const std::int64_t limit = static_cast<std::int64_t>(kFixedMax) >> s;
-    if (v > limit) {
-        note_saturation();
-        return kFixedMax;
-    }
-    if (v < -limit) {
-        note_saturation();
-        return kFixedMin;
+    if (CRANE_SERVO_FIXED_UNLIKELY(v > limit || v < -limit)) {
+        return saturated(v);
     }
     return static_cast<std::int32_t>(v * (std::int64_t{1} << s));
 }
@@ -230,10 +272,10 @@ public:
     constexpr Fixed operator+() const noexcept { return *this; }
 
     friend constexpr Fixed operator+(Fixed a, Fixed b) noexcept {
-        return make(detail::saturate(std::int64_t{a.raw_} + b.raw_));
+        return make(detail::add_sat(a.raw_, b.raw_));
     }
     friend constexpr Fixed operator-(Fixed a, Fixed b) noexcept {
-        return make(detail::saturate(std::int64_t{a.raw_} - b.raw_));
+        return make(detail::sub_sat(a.raw_, b.raw_));
     }
     friend constexpr Fixed operator*(Fixed a, Fixed b) noexcept {
         const std::int64_t p = static_cast<std::int64_t>(a.raw_) * b.raw_;
@@ -340,9 +382,9 @@ constexpr Fixed<Out> mul(Fixed<A> a, Fixed<B> b) noexcept {
         return Fixed<Out>::from_raw_unchecked(detail::saturate(detail::round_shift_right(p, s)));
     }
     /* |p| may exceed the int32 range before shifting left: saturate on the 64-bit value. */
-    if (p > std::int64_t{detail::kFixedMax} || p < std::int64_t{detail::kFixedMin}) {
-        detail::note_saturation();
-        return p > 0 ? Fixed<Out>::max() : Fixed<Out>::lowest();
+    if (CRANE_SERVO_FIXED_UNLIKELY(p > std::int64_t{detail::kFixedMax} ||
+                                   p < std::int64_t{detail::kFixedMin})) {
+        return Fixed<Out>::from_raw_unchecked(detail::saturated(p));
     }
     return Fixed<Out>::from_raw_unchecked(detail::saturating_shift_left(p, -s));
 }

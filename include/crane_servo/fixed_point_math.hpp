@@ -22,9 +22,11 @@ namespace crane_servo {
 namespace fxp {
 namespace detail {
 
-/* round(a * b / 2^31), ties away from zero; callers keep the result in int32 range. */
+/* round(a * b / 2^31), ties upward (one add before the shift: the cheapest rounding on a
+ * Cortex-M; an exact tie, low 31 bits of the product 2^30, is rare and its 2^-31 difference from
+ * ties-away is far below the polynomial error bound); callers keep the result in int32 range. */
 constexpr std::int32_t mul_q31(std::int32_t a, std::int32_t b) noexcept {
-    return static_cast<std::int32_t>(round_shift_right(static_cast<std::int64_t>(a) * b, 31));
+    return static_cast<std::int32_t>((static_cast<std::int64_t>(a) * b + (std::int64_t{1} << 30)) >> 31);
 }
 
 /* Angle of x = a / 2^F radians in units of 2^-33 turn: round(x * 2^33 / (2 pi)), as int64.

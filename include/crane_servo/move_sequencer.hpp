@@ -7,6 +7,7 @@
 #include <cstdint>
 
 #include "crane_servo/axes.hpp"
+#include "crane_servo/config.hpp"
 #include "crane_servo/lspb.hpp"
 #include "crane_servo/scalar_traits.hpp"
 #include "crane_servo/status.hpp"
@@ -47,11 +48,18 @@ public:
     void configure(const Limits& limits)
     {
         using R = typename N::Real;
+        const R half = detail::half_correction_time(limits.n_correction, num::to_real(limits.ts));
+        configure(limits, half, num::from_real<InvTime>(R(1) / half));
+    }
+
+    // With t_p/2 and its reciprocal already derived (DerivedCoefficients). Fixed point: the time
+    // does not fit the Time format, only its reciprocal is used.
+    void configure(const Limits& limits, typename N::Real half_correction_time,
+                   InvTime inv_half_correction_time)
+    {
         limits_ = limits;
-        const R half = ScalarTraits<R>::from_count(limits.n_correction / 2U) * num::to_real(limits.ts);
-        // Fixed point: the time does not fit the Time format, only its reciprocal is kept.
-        half_correction_time_ = num::from_real<typename N::Real>(half);
-        inv_half_correction_time_ = num::from_real<InvTime>(R(1) / half);
+        half_correction_time_ = half_correction_time;
+        inv_half_correction_time_ = inv_half_correction_time;
         reset();
     }
 

@@ -24,8 +24,10 @@
 // Configuration time and move planning (configure(), validate(), start_move()'s LSPB) are not
 // per-step: for a fixed-point policy they run in double on the exact values the controller
 // holds (Numerics<S>::Real) and round each derived coefficient once, so the fixed controller
-// plans the same sample counts as the double one. On a Cortex-M3 this is soft-float double,
-// once at boot and once per trip; the step itself is integer-only.
+// plans the same sample counts as the double one. configure()'s part is a constant expression
+// (crane_servo::prepare(), config.hpp): the firmware validates and derives at compile time
+// and links none of it; on a Cortex-M3 the per-trip plan is the one soft-float double path.
+// The step itself is integer-only.
 //
 // Quantity types (Numerics<S>::X) and where they are used:
 //   Position      x, l, reference and estimated positions, targets, rope_min/max   [m]
@@ -192,8 +194,7 @@ constexpr To div(Fixed<FA> a, Fixed<FB> b) noexcept
         return To::from_raw_unchecked(fxp::detail::saturate(fxp::detail::round_shift_right(p, shift)));
     }
     if (p > std::int64_t{fxp::detail::kFixedMax} || p < std::int64_t{fxp::detail::kFixedMin}) {
-        fxp::detail::note_saturation();
-        return p > 0 ? To::max() : To::lowest();
+        return To::from_raw_unchecked(fxp::detail::saturated(p));
     }
     return To::from_raw_unchecked(fxp::detail::saturating_shift_left(p, -shift));
 }

@@ -30,7 +30,7 @@ struct FloatingScalarTraits {
     static F sin(F x) { return std::sin(x); }
     static F cos(F x) { return std::cos(x); }
     static F abs(F x) { return std::fabs(x); }
-    static bool isfinite(F x) { return std::isfinite(x); }
+    static constexpr bool isfinite(F x) { return std::isfinite(x); }
 
     // ceil(x) for x >= 0, with a relative tolerance so that a ratio that is an integer in exact
     // arithmetic (0.09 / (0.0225 * 0.01) = 400) is not pushed to the next integer by rounding.

@@ -43,11 +43,15 @@ public:
 
     // Validates and takes the configuration. On refusal the controller is left as it was.
     // On success it must be reset() before it moves or steps.
-    ConfigStatus configure(const Config<S>& config)
-    {
-        const ConfigStatus status = validate(config);
-        if (status != ConfigStatus::kOk) return status;
+    ConfigStatus configure(const Config<S>& config) { return configure(prepare(config)); }
 
+    // The same from a prepared configuration (prepare(): validated, coefficients derived), e.g.
+    // one a firmware prepared at compile time: no validation or derivation code runs here.
+    ConfigStatus configure(const PreparedConfig<S>& prepared)
+    {
+        if (prepared.status != ConfigStatus::kOk) return prepared.status;
+        const Config<S>& config = prepared.config;
+        const DerivedCoefficients<S>& d = prepared.derived;
         const AxisConfig<S>& x = config.travel;
         const AxisConfig<S>& l = config.hoist;
         const auto pair = [](auto travel, auto hoist) {
@@ -61,13 +65,17 @@ public:
         observer_.configure({a, b, bd, pair(x.l_pos, l.l_pos), pair(x.l_vel, l.l_vel)},
                             config.ts);
         disturbance_.configure({pair(x.c, l.c), pair(x.alpha1, l.alpha1),
-                                pair(x.alpha2, l.alpha2), config.mass, config.gravity});
-        feedforward_.configure(a, b, bd, config.ts);
+                                pair(x.alpha2, l.alpha2), config.mass, config.gravity},
+                               pair(d.cm[kTravel], d.cm[kHoist]));
+        feedforward_.configure(pair(d.phi[kTravel], d.phi[kHoist]),
+                               pair(d.gamma[kTravel], d.gamma[kHoist]),
+                               pair(d.lambda[kTravel], d.lambda[kHoist]));
         feedback_.configure(pair(x.k_pos, l.k_pos), pair(x.k_vel, l.k_vel));
-        swing_.configure(config.k_theta, config.ts);
+        swing_.configure(config.k_theta, config.ts, d.inv_ts);
         sequencer_.configure({pair(x.accel_max, l.accel_max), pair(x.speed_max, l.speed_max),
                               config.rope_min, config.rope_max, config.ts, config.n_final,
-                              config.n_correction});
+                              config.n_correction},
+                             d.half_correction_time, d.inv_half_correction_time);
         u_max_ = pair(x.u_max, l.u_max);
         ts_ = config.ts;
         rope_min_ = config.rope_min;

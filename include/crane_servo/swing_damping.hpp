@@ -24,9 +24,15 @@ class SwingDamping {
 public:
     void configure(KTheta k_theta, Time ts)
     {
+        configure(k_theta, ts, num::from_real<InvTime>(typename N::Real(1) / num::to_real(ts)));
+    }
+
+    // With 1/Ts already derived (DerivedCoefficients::inv_ts).
+    void configure(KTheta k_theta, Time ts, InvTime inv_ts)
+    {
         k_theta_ = k_theta;
         ts_ = ts;
-        inv_ts_ = num::from_real<InvTime>(typename N::Real(1) / num::to_real(ts));
+        inv_ts_ = inv_ts;
     }
 
     void reset() { has_previous_ = false; }

@@ -202,4 +202,75 @@ TEST(FixedController, NewtonDivisionIsWithinAFewLsb)
     EXPECT_LE(worst, 5.0);
 }
 
+// prepare() is what configure() does, and a constant expression (the firmware's compile-time
+// configuration, firmware_sim/app/controller_port.cpp).
+constexpr Config<double> constexpr_config()
+{
+    Config<double> c{};
+    c.ts = 0.01;
+    c.mass = 0.8;
+    c.gravity = 9.81;
+    c.k_theta = 0.2;
+    c.rope_min = 0.02;
+    c.rope_max = 0.6;
+    c.swing_limit = 1.5;
+    c.n_final = 900U;
+    c.n_correction = 500U;
+    c.travel = {0.8795, 0.00175, 1.2513, 2603.0, 216.6, 1.416, 49.65, 0.0004875, 0.0023,
+                0.0021, 24.0, 0.0225, 0.09};
+    c.hoist = {0.6894, 0.00177, 1.2653, 3963.0, 123.8, 1.473, 38.11, 0.0001755, 0.0013,
+               0.0014, 24.0, 0.05, 0.1};
+    return c;
+}
+
+constexpr Config<PaperFixed> constexpr_fixed_config()
+{
+    Config<PaperFixed> q{};
+    const char* bad = crane_servo::convert_config(constexpr_config(), q);
+    return bad == nullptr ? q : Config<PaperFixed>{};
+}
+
+TEST(FixedController, PrepareIsAConstantExpressionAndMatchesConfigure)
+{
+    constexpr crane_servo::PreparedConfig<PaperFixed> p = crane_servo::prepare(constexpr_fixed_config());
+    static_assert(p.status == crane_servo::ConfigStatus::kOk, "compile-time validation");
+    constexpr crane_servo::PreparedConfig<double> pd = crane_servo::prepare(constexpr_config());
+    static_assert(pd.status == crane_servo::ConfigStatus::kOk, "compile-time validation");
+
+    ServoController<PaperFixed> a;
+    ServoController<PaperFixed> b;
+    ASSERT_EQ(a.configure(p), crane_servo::ConfigStatus::kOk);
+    ASSERT_EQ(b.configure(constexpr_fixed_config()), crane_servo::ConfigStatus::kOk);
+    for (int i = 0; i < 2; ++i) {
+        EXPECT_EQ(a.feedforward().phi()(i), b.feedforward().phi()(i));
+        EXPECT_EQ(a.feedforward().gamma()(i), b.feedforward().gamma()(i));
+        EXPECT_EQ(a.feedforward().lambda()(i), b.feedforward().lambda()(i));
+    }
+    ServoController<double> d;
+    ASSERT_EQ(d.configure(pd), crane_servo::ConfigStatus::kOk);
+    EXPECT_EQ(d.feedforward().phi()(0), (1.0 - 0.8795) / 0.00175);
+
+    // A broken rule is the status of validate(), and configure() refuses the prepared form.
+    Config<double> bad = constexpr_config();
+    bad.ts = -1.0;
+    const crane_servo::PreparedConfig<double> pb = crane_servo::prepare(bad);
+    EXPECT_EQ(pb.status, crane_servo::validate(bad));
+    EXPECT_EQ(d.configure(pb), crane_servo::ConfigStatus::kSampleTime);
+}
+
+// The step's saturation fast paths count nothing on in-range values and count each event once.
+TEST(FixedController, SaturationFastPathCountsEvents)
+{
+    crane_servo::reset_fixed_saturation_count();
+    using F = Fixed<20>;
+    EXPECT_EQ((F(1000.0) + F(1000.0)).to_double(), 2000.0);
+    EXPECT_EQ(crane_servo::fixed_saturation_count(), 0U);
+    EXPECT_EQ(F(2000.0) + F(2000.0), F::max());
+    EXPECT_EQ(F(-2000.0) - F(2000.0), F::lowest());
+    EXPECT_EQ(crane_servo::mul<20>(F(1000.0), F(1000.0)), F::max());
+    EXPECT_EQ(crane_servo::mul<20>(F(-1000.0), F(1000.0)), F::lowest());
+    EXPECT_EQ(crane_servo::fixed_saturation_count(), 4U);
+    crane_servo::reset_fixed_saturation_count();
+}
+
 }  // namespace

@@ -66,15 +66,6 @@ def _xfail_if_fixed_pending(spec: pil.ImageSpec, message: str) -> None:
         pytest.xfail(f"{reason}; measured: {message}")
 
 
-def _xfail_fixed_budget(spec: pil.ImageSpec, message: str) -> None:
-    """A fixed-point image over its budget is a known open item, reported as xfail with the
-    figures (the budget is a benchmark: ``crane-servo budget`` prints it); float images are
-    held to theirs."""
-    _xfail_if_fixed_pending(spec, message)
-    if spec.scalar == "fixed":
-        pytest.xfail(f"fixed-point budget not met yet (see crane-servo budget): {message}")
-
-
 @pytest.fixture(scope="session")
 def images():
     """Build each image once per session (lazily)."""
@@ -275,8 +266,6 @@ def test_instruction_budget(images, runs, fw_stream, name):
     row = pil.budget_row(images(name), fw_stream, run=runs(name))
     message = (f"{row.insn_mean:.0f} mean, {row.insn_max:.0f} max instructions per step "
                f"(target {spec.insn_target})")
-    if not row.insn_ok:
-        _xfail_fixed_budget(spec, message)
     assert row.insn_ok, message
 
 
@@ -288,8 +277,6 @@ def test_controller_flash_and_ram(images, name):
     ctl = pil.image_sizes(image.ctl_only) - pil.image_sizes(image.no_ctl)
     message = f"controller: {ctl.flash} B flash, {ctl.ram} B RAM (16384 / 2048)"
     ok = ctl.flash <= pil.CONTROLLER_FLASH_BUDGET and ctl.ram <= pil.CONTROLLER_RAM_BUDGET
-    if not ok:
-        _xfail_fixed_budget(image.spec, message)
     assert ok, message
     assert ctl.flash > 1000 and ctl.ram > 0, message  # not a vacuous difference
 
