@@ -27,7 +27,11 @@ import numpy as np
 
 from .design import Gains
 
-__all__ = ["FixedFormats", "QuantityRange", "derive_formats", "render_formats_header",
+#: Bound on |u_fixed - u_double| [V] on the paper's recorded stream, asserted by the tests and
+#: by the PIL comparison of the fixed-point images (measured: 3.1e-4 V travel, 1.0e-4 V hoist).
+FIXED_VS_DOUBLE_BOUND_V = 2e-3
+
+__all__ = ["FIXED_VS_DOUBLE_BOUND_V", "FixedFormats", "QuantityRange", "derive_formats", "render_formats_header",
            "paper_formats", "DEFAULT_HEADER", "main"]
 
 # Relative to the repository root (run `python -m crane_servo.fixed_formats` from there).

@@ -36,6 +36,11 @@ from scipy.integrate import solve_ivp
 
 from .errors import CraneServoError
 
+#: A plain-float right-hand side ``f(x, v_x, l, v_l, theta, omega, *args) -> d state / dt``,
+#: the form these integrators take. Typed with ``...`` because the callers splat the state
+#: (``f(*y, ux, ul)``), which a fixed parameter list cannot express.
+Rhs = Callable[..., tuple[float, ...]]
+
 __all__ = ["IntegrationError", "rk4_fixed", "rk4_locate", "solve_ivp_interval",
            "solve_ivp_segment", "SOLVE_IVP_METHODS"]
 

@@ -43,6 +43,7 @@ import numpy as np
 
 from .config import ControllerConfig, HoistZone
 from .errors import CraneServoError
+from .fixed_formats import FIXED_VS_DOUBLE_BOUND_V
 from .trips import Trip
 
 if TYPE_CHECKING:
@@ -53,7 +54,6 @@ __all__ = [
     "BOARDS",
     "CONTROLLER_FLASH_BUDGET",
     "CONTROLLER_RAM_BUDGET",
-    "DEFAULT_FIXED_BOUND_V",
     "FIXED_VS_HOST_FIXED_TOLERANCE_V",
     "FLOAT_TOLERANCE_V",
     "HEADER_DTYPE",
@@ -77,7 +77,6 @@ __all__ = [
     "build_images",
     "compare_image",
     "default_config",
-    "fixed_bound_v",
     "float32_stream",
     "format_budget",
     "format_pil",
@@ -198,29 +197,6 @@ FLOAT_TOLERANCE_V = 1e-6
 #: Largest |du| between a fixed-point image and the host fixed-point library [V]: the same
 #: integer arithmetic; the firmware sends float32, so one float32 rounding of up to 24 V.
 FIXED_VS_HOST_FIXED_TOLERANCE_V = 4e-6
-#: Fallback of the fixed-point vs double bound [V] while crane_servo.fixed_formats does not
-#: state it: the bound of tests/python/test_fixed.py (FIXED_VS_DOUBLE_BOUND_V).
-DEFAULT_FIXED_BOUND_V = 2e-3
-
-
-def fixed_bound_v() -> float:
-    """Return the bound on |u_fixed - u_double| [V] of the fixed-point controller.
-
-    The fixed-point engineer's :mod:`crane_servo.fixed_formats` states it (the first of the
-    names ``FIXED_VS_DOUBLE_BOUND_V``, ``VOLTAGE_BOUND_V``, ``U_BOUND_V`` it defines); until
-    that module exists, :data:`DEFAULT_FIXED_BOUND_V`.
-    """
-    try:
-        from . import fixed_formats  # type: ignore[attr-defined]
-    except ImportError:
-        return DEFAULT_FIXED_BOUND_V
-    for name in ("FIXED_VS_DOUBLE_BOUND_V", "VOLTAGE_BOUND_V", "U_BOUND_V"):
-        value = getattr(fixed_formats, name, None)
-        if value is not None:
-            return float(value)
-    return DEFAULT_FIXED_BOUND_V
-
-
 # ---- source tree and tools -----------------------------------------------------------------
 
 def source_dir(start: str | Path | None = None) -> Path:
@@ -708,7 +684,7 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
 
     Float images are held to :data:`FLOAT_TOLERANCE_V` against the host float library;
     fixed-point images to :data:`FIXED_VS_HOST_FIXED_TOLERANCE_V` against the host fixed
-    library (when it exists) and to :func:`fixed_bound_v` against the host double library.
+    library and to ``fixed_formats.FIXED_VS_DOUBLE_BOUND_V`` against the host double library.
 
     Parameters
     ----------
@@ -744,7 +720,7 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
                    if host_fixed_available(config) else None)
         if du_host is None:
             tol_host = None
-        tol_double: float | None = fixed_bound_v()
+        tol_double: float | None = FIXED_VS_DOUBLE_BOUND_V
     else:
         du_host = float(np.max(np.abs(u - ref(scalar)[:n].astype(np.float32))))
         tol_host, tol_double = FLOAT_TOLERANCE_V, None

@@ -207,7 +207,7 @@ def test_fixed_image_within_fixed_bound_of_double(images, runs, fw_stream, refer
     spec = pil.IMAGES[name]
     _needs_tools(spec)
     result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
-    bound = pil.fixed_bound_v()
+    bound = pil.FIXED_VS_DOUBLE_BOUND_V
     ok = result.first_fault is None and result.max_du_vs_double <= bound
     _xfail_if_fixed_pending(spec, f"max |du| vs double = {result.max_du_vs_double:.3g} V "
                             f"(bound {bound:g} V), first fault {result.first_fault}")

@@ -15,12 +15,10 @@ from crane_servo.errors import LibraryError
 from crane_servo.experiment import paper_experiment
 from pathlib import Path
 
-from crane_servo.fixed_formats import DEFAULT_HEADER, derive_formats, render_formats_header
+from crane_servo.fixed_formats import (DEFAULT_HEADER, FIXED_VS_DOUBLE_BOUND_V, derive_formats,
+                                       render_formats_header)
 
 REPO = Path(__file__).resolve().parents[2]
-
-# Measured 3.1e-4 V (travel) and 1.0e-4 V (hoist) on the recorded paper stream.
-FIXED_VS_DOUBLE_BOUND_V = 2e-3
 
 
 @pytest.fixture(scope="module")
