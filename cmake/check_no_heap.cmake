@@ -69,7 +69,8 @@ endforeach()
 if(_offending)
   list(REMOVE_DUPLICATES _offending)
   list(JOIN _offending "\n  " _report)
-  message(FATAL_ERROR "check_no_heap: ${FILE} references heap or exception support:\n"
-                      "  ${_report}")
+  # The fixed phrase comes first so that CMake's line wrapping of a long path cannot split it.
+  message(FATAL_ERROR "check_no_heap: heap or exception support referenced\n"
+                      "  in ${FILE}:\n  ${_report}")
 endif()
 message(STATUS "check_no_heap: ${FILE}: ${_count} symbols, no heap, no exceptions")

@@ -53,7 +53,7 @@ add_test(NAME check_no_heap.rejects_heap_canary
          COMMAND ${CMAKE_COMMAND} -DFILE=$<TARGET_FILE:crane_servo_heap_canary> -DNM=${CMAKE_NM}
                  -P ${CRANE_SERVO_CHECK_NO_HEAP})
 set_tests_properties(check_no_heap.rejects_heap_canary PROPERTIES
-  PASS_REGULAR_EXPRESSION "references heap or exception support:.*_Znw.*__cxa_throw.*malloc")
+  PASS_REGULAR_EXPRESSION "heap or exception support referenced.*_Znw.*__cxa_throw.*malloc")
 
 # ---- Cortex-M4F cross build ------------------------------------------------------------------
 find_program(CRANE_SERVO_ARM_GXX arm-none-eabi-g++)

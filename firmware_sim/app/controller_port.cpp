@@ -167,11 +167,33 @@ StepInfo last_step_info() {
     return info;
 }
 
-Position position_from_float(float v) { return from_real<Position>(static_cast<double>(v)); }
+/* The replay edge. Fixed point: the float's IEEE fields converted in integer operations
+ * (float_to_fixed / fixed_to_float: the same values as the double route from_real(double(v))
+ * and float(to_real(v)), bit for bit, so an M0/M3 image links no soft-float for them). Float
+ * images: the float itself (from_real<float>(double(v)) == v). */
+template <typename Q>
+Q edge_from_float(float v) {
+    if constexpr (crane_servo::num::is_fixed<Q>::value) {
+        return crane_servo::float_to_fixed<Q::frac_bits>(v);
+    } else {
+        return from_real<Q>(static_cast<double>(v));
+    }
+}
 
-Angle angle_from_float(float v) { return from_real<Angle>(static_cast<double>(v)); }
+template <typename Q>
+float edge_to_float(Q v) {
+    if constexpr (crane_servo::num::is_fixed<Q>::value) {
+        return crane_servo::fixed_to_float(v);
+    } else {
+        return static_cast<float>(crane_servo::num::to_real(v));
+    }
+}
 
-float to_float(Voltage v) { return static_cast<float>(crane_servo::num::to_real(v)); }
+Position position_from_float(float v) { return edge_from_float<Position>(v); }
+
+Angle angle_from_float(float v) { return edge_from_float<Angle>(v); }
+
+float to_float(Voltage v) { return edge_to_float(v); }
 
 /* Live mode only (not in the replay path). In double for fixed point (soft-float on M0/M3,
  * a few hundred cycles per sample); float images stay in float. */

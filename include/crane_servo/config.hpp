@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "crane_servo/lspb.hpp"
 #include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
 
@@ -349,8 +350,10 @@ constexpr Config<typename Numerics<S>::Real> to_real_config(const Config<S>& c)
 // Coefficients the controller derives from a configuration (divisions and products of
 // configuration values, done once, never in the step), in N::Real and rounded once each to
 // their quantity types.
+// Its base holds the LSPB plan constants of both axes (fixed point: per_axis[i], travel and
+// hoist; an empty base, no storage, for IEEE types; see LspbAxesConstants in lspb.hpp).
 template <typename S>
-struct DerivedCoefficients {
+struct DerivedCoefficients : LspbAxesConstants<S> {
     using N = Numerics<S>;
     typename N::FfPhi phi[2]{};        // (1 - a)/b          feedforward (eq 19), per axis
     typename N::FfGamma gamma[2]{};    // Ts/b
@@ -408,6 +411,9 @@ constexpr const char* derive(const Config<S>& config, DerivedCoefficients<S>& ou
         out.gamma[i] = num::from_real<typename N::FfGamma>(gamma);
         out.lambda[i] = num::from_real<typename N::FfLambda>(lambda);
         out.cm[i] = num::from_real<typename N::MassC>(cm);
+        if constexpr (num::fixed_v<typename N::Position>) {
+            out.per_axis[i] = lspb_constants<S>(a.accel_max, a.speed_max, config.ts);  // LSPB plan
+        }
     }
     const R inv_ts = R(1) / ts;
     if (!num::fits<typename N::InvTime>(static_cast<double>(inv_ts))) {

@@ -20,7 +20,9 @@
  *            constants should be checked with static_assert(Fixed<F>::representable(v)).
  * Floating   no float/double inside any operation. Only the explicit constexpr Fixed(double)
  *            constructor and to_double()/to_float() touch floating point (configuration time,
- *            host side). The operations need only integer libgcc helpers: on Cortex-M3
+ *            host side); float_to_fixed<F>(float) and fixed_to_float(x) give the same results
+ *            as Fixed<F>(double(v)) and x.to_float() from the IEEE fields in integer operations
+ *            (I/O edges of a core without an FPU). The operations need only integer libgcc helpers: on Cortex-M3
  *            __aeabi_uldivmod for /, div, reciprocal (multiplies are SMULL/UMULL, 64-bit shifts
  *            inline); on Cortex-M0 also __aeabi_lmul for every multiply and __clzdi2 (sqrt).
  * Implementation-defined behaviour relied upon: >> of a negative signed integer is an
@@ -44,7 +46,7 @@
  *   Fixed<F>::from_raw(int32_t), from_raw_unchecked, from_int(int32_t), Fixed(double),
  *   Fixed(integral), raw(), to_double(), to_float(), max(), lowest(), epsilon(),
  *   representable(double); + - * / (and compound forms), unary -, ==, !=, <, <=, >, >=.
- *   fixed_cast<To>(x), mul<Out>(a, b), div<Out>(a, b), reciprocal(x), reciprocal_to<Out>(x),
+ *   fixed_cast<To>(x), float_to_fixed<F>(v), fixed_to_float(x), mul<Out>(a, b), div<Out>(a, b), reciprocal(x), reciprocal_to<Out>(x),
  *   sin_to<Out>(x), cos_to<Out>(x), sincos_to(x, s, c), sqrt_to<Out>(x),
  *   fixed_saturation_count(), reset_fixed_saturation_count();
  *   fxp::sin, fxp::cos, fxp::sqrt, fxp::abs, fxp::isfinite, ... (same format, ADL).
@@ -57,6 +59,7 @@
 #define CRANE_SERVO_FIXED_POINT_HPP
 
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -411,6 +414,73 @@ constexpr Fixed<F> reciprocal(Fixed<F> x) noexcept {
     return reciprocal_to<F>(x);
 }
 
+/* Fixed<F>(double(v)) for a float v in integer operations only (the IEEE binary32 fields
+ * decoded): the same raw value and the same saturation events (NaN -> 0, +-inf and
+ * out-of-range -> +-max), for the I/O edge of a core without an FPU (no soft-float library). */
+template <int F>
+inline Fixed<F> float_to_fixed(float v) noexcept {
+    static_assert(sizeof(float) == 4, "IEEE binary32 float expected");
+    std::uint32_t bits = 0u;
+    std::memcpy(&bits, &v, sizeof bits);
+    const bool negative = (bits >> 31) != 0u;
+    const int biased = static_cast<int>((bits >> 23) & 0xFFu);
+    const std::uint32_t fraction = bits & 0x7FFFFFu;
+    if (CRANE_SERVO_FIXED_UNLIKELY(biased == 0xFF)) { /* inf, NaN */
+        detail::note_saturation();
+        if (fraction != 0u) return Fixed<F>::from_raw_unchecked(0);
+        return negative ? Fixed<F>::lowest() : Fixed<F>::max();
+    }
+    /* |v| = m 2^e exactly; raw = round(m 2^(e + F)), ties away from zero. */
+    const std::uint32_t m = biased == 0 ? fraction : (fraction | 0x800000u);
+    const int sh = (biased == 0 ? -149 : biased - 150) + F;
+    std::uint64_t mag = 0u;
+    if (sh >= 0) {
+        if (m != 0u && sh >= 32) {
+            mag = std::uint64_t{1} << 32; /* >= 2^31: saturates below */
+        } else {
+            mag = std::uint64_t{m} << sh; /* < 2^56 */
+        }
+    } else if (-sh <= 24) {
+        mag = (std::uint64_t{m} + (std::uint64_t{1} << (-sh - 1))) >> -sh;
+    } /* else |v| 2^F < 2^24 2^-25 = 0.5: rounds to 0 */
+    return Fixed<F>::from_raw_unchecked(detail::saturate_signed_mag(mag, negative));
+}
+
+/* static_cast<float>(x.to_double()) in integer operations only: the value raw / 2^F rounded
+ * once to binary32 (to nearest, ties to even), exactly as the double route. */
+template <int F>
+inline float fixed_to_float(Fixed<F> x) noexcept {
+    const std::int32_t raw = x.raw();
+    std::uint32_t bits = 0u;
+    if (raw != 0) {
+        std::uint32_t mag = detail::magnitude(raw);
+        int top = 31; /* index of the leading one */
+        while ((mag >> top) == 0u) --top;
+        std::uint32_t mantissa = 0u;
+        if (top <= 23) {
+            mantissa = mag << (23 - top);
+        } else {
+            const int s = top - 23;
+            mantissa = mag >> s;
+            const std::uint32_t rest = mag & ((1u << s) - 1u);
+            const std::uint32_t half = 1u << (s - 1);
+            if (rest > half || (rest == half && (mantissa & 1u) != 0u)) {
+                ++mantissa;
+                if (mantissa == (1u << 24)) {
+                    mantissa >>= 1;
+                    ++top;
+                }
+            }
+        }
+        /* value = 1.f 2^(top - F), top - F >= -31: always a normal number. */
+        const std::uint32_t biased = static_cast<std::uint32_t>(top - F + 127);
+        bits = (raw < 0 ? 0x80000000u : 0u) | (biased << 23) | (mantissa & 0x7FFFFFu);
+    }
+    float f = 0.0f;
+    std::memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
 template <int F>
 constexpr Fixed<F> abs(Fixed<F> x) noexcept {
     return x.raw() < 0 ? -x : x;
@@ -465,6 +535,8 @@ constexpr Fixed<F> abs2(Fixed<F> x) noexcept {
 namespace crane_servo {
 using fxp::Fixed;
 using fxp::fixed_cast;
+using fxp::fixed_to_float;
+using fxp::float_to_fixed;
 using fxp::mul;
 using fxp::div;
 using fxp::reciprocal;

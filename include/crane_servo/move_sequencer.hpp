@@ -25,8 +25,9 @@ enum class Phase : std::uint8_t {
     kCorrection = 2,  // t_f <= t < t_f + t_p
 };
 
+// The plan constants (fixed point) are a base: no storage for IEEE types.
 template <typename S>
-class MoveSequencer {
+class MoveSequencer : private LspbAxesConstants<S> {
     using N = Numerics<S>;
     using Position = typename N::Position;
     using Velocity = typename N::Velocity;
@@ -49,17 +50,28 @@ public:
     {
         using R = typename N::Real;
         const R half = detail::half_correction_time(limits.n_correction, num::to_real(limits.ts));
-        configure(limits, half, num::from_real<InvTime>(R(1) / half));
+        PlanConstants plan{};
+        if constexpr (Lspb<S>::kIntegerPlan) {
+            for (int i = 0; i < 2; ++i) {
+                plan.per_axis[i] =
+                    lspb_constants<S>(limits.accel_max(i), limits.speed_max(i), limits.ts);
+            }
+        }
+        configure(limits, half, num::from_real<InvTime>(R(1) / half), plan);
     }
 
-    // With t_p/2 and its reciprocal already derived (DerivedCoefficients). Fixed point: the time
-    // does not fit the Time format, only its reciprocal is used.
+    // The plan constants of both axes (travel, hoist): empty for IEEE types.
+    using PlanConstants = LspbAxesConstants<S>;
+
+    // With t_p/2, its reciprocal and the plan constants already derived (DerivedCoefficients).
+    // Fixed point: the time does not fit the Time format, only its reciprocal is used.
     void configure(const Limits& limits, typename N::Real half_correction_time,
-                   InvTime inv_half_correction_time)
+                   InvTime inv_half_correction_time, const PlanConstants& plan)
     {
         limits_ = limits;
         half_correction_time_ = half_correction_time;
         inv_half_correction_time_ = inv_half_correction_time;
+        static_cast<PlanConstants&>(*this) = plan;
         reset();
     }
 
@@ -148,8 +160,12 @@ public:
 private:
     bool plan(Lspb<S>& profile, const Axes<Position>& distance, int axis) const
     {
-        return profile.plan(distance(axis), limits_.accel_max(axis), limits_.speed_max(axis),
-                            limits_.ts, limits_.n_final);
+        if constexpr (Lspb<S>::kIntegerPlan) {
+            return profile.plan(distance(axis), this->per_axis[axis], limits_.n_final);
+        } else {
+            return profile.plan(distance(axis), limits_.accel_max(axis), limits_.speed_max(axis),
+                                limits_.ts, limits_.n_final);
+        }
     }
 
     Limits limits_{};

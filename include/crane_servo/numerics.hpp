@@ -21,13 +21,15 @@
 // The computed disturbance (|f_d| ~ 3e-3) lives in Q0.31 (LSB 4.7e-10, i.e. 3.3e-7 V after
 // lambda ~ 714), which is the tightest format an int32 offers.
 //
-// Configuration time and move planning (configure(), validate(), start_move()'s LSPB) are not
-// per-step: for a fixed-point policy they run in double on the exact values the controller
-// holds (Numerics<S>::Real) and round each derived coefficient once, so the fixed controller
-// plans the same sample counts as the double one. configure()'s part is a constant expression
-// (crane_servo::prepare(), config.hpp): the firmware validates and derives at compile time
-// and links none of it; on a Cortex-M3 the per-trip plan is the one soft-float double path.
-// The step itself is integer-only.
+// Configuration time (configure(), validate()) is not per-step: for a fixed-point policy it
+// runs in double on the exact values the controller holds (Numerics<S>::Real) and rounds each
+// derived coefficient once. It is a constant expression (crane_servo::prepare(), config.hpp):
+// the firmware validates and derives at compile time and links none of it. That includes the
+// LSPB constants (lspb.hpp, LspbConstants: N_b of the speed limit, (1 - tol)/(speed_max Ts),
+// (1 - tol)^2/(accel_max Ts^2), 1/Ts^2), so start_move()'s plan is integer-only too (a few
+// 64-bit products, an integer square root, one 64-bit division) and plans the same sample
+// counts as the double formulas on the same values. The step itself is integer-only: a
+// fixed-point image links no floating-point arithmetic at all.
 //
 // Quantity types (Numerics<S>::X) and where they are used:
 //   Position      x, l, reference and estimated positions, targets, rope_min/max   [m]
@@ -275,7 +277,8 @@ inline Eigen::Array<Q, 2, 1> from_real(const Eigen::Array<R, 2, 1>& x)
 }
 // ceil(x) with a relative tolerance for a count planned in real_t<Q> (docs/algorithm.md "A
 // move"): ScalarTraits<Q>'s own for IEEE types; for fixed point the double plan works on values
-// rounded to their formats (relative errors up to ~1e-7), so the slack is 1e-6.
+// rounded to their formats (relative errors up to ~1e-7), so the slack is 1e-6 (the fixed LSPB
+// folds this same tolerance into its integer plan, lspb::ceil_count / LspbConstants).
 template <typename Q>
 inline std::uint32_t ceil_count(real_t<Q> x)
 {

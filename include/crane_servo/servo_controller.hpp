@@ -75,7 +75,8 @@ public:
         sequencer_.configure({pair(x.accel_max, l.accel_max), pair(x.speed_max, l.speed_max),
                               config.rope_min, config.rope_max, config.ts, config.n_final,
                               config.n_correction},
-                             d.half_correction_time, d.inv_half_correction_time);
+                             d.half_correction_time, d.inv_half_correction_time,
+                             static_cast<const LspbAxesConstants<S>&>(d));
         u_max_ = pair(x.u_max, l.u_max);
         ts_ = config.ts;
         rope_min_ = config.rope_min;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <string>
@@ -636,6 +637,78 @@ TEST_F(FixedPointTest, SaturationCounterIsSticky)
     EXPECT_EQ(crane_servo::fixed_saturation_count(), 0xFFFFFFFFu);  // does not wrap to 0
     crane_servo::reset_fixed_saturation_count();
     EXPECT_EQ(crane_servo::fixed_saturation_count(), 0u);
+}
+
+// The integer-only float edge conversions equal the double route bit for bit, saturation events
+// included: every exponent, random mantissas, the rounding ties, zeros, denormals, inf, NaN.
+template <int F>
+void check_float_edges(std::mt19937& rng)
+{
+    using X = Fixed<F>;
+    const auto check_in = [](float v) {
+        crane_servo::reset_fixed_saturation_count();
+        const X want(static_cast<double>(v));
+        const std::uint32_t want_events = crane_servo::fixed_saturation_count();
+        crane_servo::reset_fixed_saturation_count();
+        const X got = crane_servo::float_to_fixed<F>(v);
+        ASSERT_EQ(got.raw(), want.raw()) << F << " " << v;
+        ASSERT_EQ(crane_servo::fixed_saturation_count(), want_events) << F << " " << v;
+    };
+    std::uniform_int_distribution<std::uint32_t> u32;
+    for (std::uint32_t exponent = 0; exponent < 256; ++exponent) {
+        for (int i = 0; i < 300; ++i) {
+            std::uint32_t bits = (u32(rng) & 0x807FFFFFu) | (exponent << 23);
+            if (i < 8) bits = (bits & ~0x7FFFFFu) | (i < 4 ? i : 0x7FFFFFu - (i - 4));
+            float v = 0.0f;
+            std::memcpy(&v, &bits, sizeof v);
+            check_in(v);
+        }
+    }
+    // Ties of the rounding to the format: (k + 1/2) LSB.
+    for (int k = -1000; k <= 1000; ++k) {
+        check_in(static_cast<float>(std::ldexp(k + 0.5, -F)));
+    }
+    for (float v : {0.0f, -0.0f, std::numeric_limits<float>::infinity(),
+                    -std::numeric_limits<float>::infinity(),
+                    std::numeric_limits<float>::quiet_NaN(),
+                    static_cast<float>(std::ldexp(1.0, 31 - F)),
+                    -static_cast<float>(std::ldexp(1.0, 31 - F)),
+                    static_cast<float>(std::ldexp(1.0, 30 - F)) * 1.9999999f}) {
+        check_in(v);
+    }
+    const auto check_out = [](std::int32_t raw) {
+        const X x = X::from_raw(raw);
+        const float want = x.to_float();
+        const float got = crane_servo::fixed_to_float(x);
+        std::uint32_t a = 0u;
+        std::uint32_t b = 0u;
+        std::memcpy(&a, &want, sizeof a);
+        std::memcpy(&b, &got, sizeof b);
+        ASSERT_EQ(a, b) << F << " raw " << raw;
+    };
+    for (int i = 0; i < 200000; ++i) {
+        const std::uint32_t r = u32(rng);
+        check_out(static_cast<std::int32_t>(r >> (r % 31)));  // every magnitude
+        check_out(-static_cast<std::int32_t>(r >> (1 + r % 31)));
+    }
+    for (std::int32_t raw : {0, 1, -1, 2, 0x7FFFFFFF, -0x7FFFFFFF, 0x00FFFFFF, 0x01000001,
+                             0x01000003, 0x01000002, 0x7FFFFFC0, 0x7FFFFFBF, 0x7FFFFF80}) {
+        check_out(raw);
+    }
+}
+
+TEST(FixedPointFloatEdges, IntegerConversionsEqualTheDoubleRoute)
+{
+    std::mt19937 rng(20261212u);
+    check_float_edges<0>(rng);
+    check_float_edges<1>(rng);
+    check_float_edges<20>(rng);
+    check_float_edges<24>(rng);
+    check_float_edges<28>(rng);
+    check_float_edges<29>(rng);
+    check_float_edges<30>(rng);
+    check_float_edges<31>(rng);
+    crane_servo::reset_fixed_saturation_count();
 }
 
 }  // namespace

@@ -281,6 +281,20 @@ def test_controller_flash_and_ram(images, name):
     assert ctl.flash > 1000 and ctl.ram > 0, message  # not a vacuous difference
 
 
+@pytest.mark.skipif(shutil.which("arm-none-eabi-size") is None,
+                    reason="arm-none-eabi-size is not installed")
+@pytest.mark.parametrize("name", ["microbit-fixed"])
+def test_fixed_controller_fits_the_m0_flash_budget(images, name):
+    """The fixed-point controller on the Cortex-M0 (no FPU, no instruction target) fits 16 KiB:
+    neither the step nor the move planning nor the replay edge links soft double."""
+    image = images(name)
+    ctl = pil.image_sizes(image.ctl_only) - pil.image_sizes(image.no_ctl)
+    message = f"{name} controller: {ctl.flash} B flash, {ctl.ram} B RAM (16384 / 2048)"
+    assert ctl.flash <= pil.CONTROLLER_FLASH_BUDGET, message
+    assert ctl.ram <= pil.CONTROLLER_RAM_BUDGET, message
+    assert ctl.flash > 1000 and ctl.ram > 0, message  # not a vacuous difference
+
+
 @needs_qemu
 def test_budget_command_prints_the_table(images, capsys, monkeypatch):
     from crane_servo.cli import main
