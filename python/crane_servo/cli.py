@@ -118,9 +118,6 @@ def _cmd_pil(args: argparse.Namespace) -> int:
                for img in images.values()]
     for line in pil.format_pil(results):
         print(line)
-    if not pil.host_fixed_available():
-        print("note: the host library has no fixed-point controller yet (C ABI _q functions): "
-              "fixed images are compared with the host double only")
     return 0 if all(r.passed for r in results) else 1
 
 

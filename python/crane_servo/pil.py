@@ -80,7 +80,6 @@ __all__ = [
     "float32_stream",
     "format_budget",
     "format_pil",
-    "host_fixed_available",
     "host_voltages",
     "image_sizes",
     "paper_stream",
@@ -493,17 +492,6 @@ def run_image(image: Image, stream: MeasurementStream, icount: bool = True,
 
 # ---- the host side -------------------------------------------------------------------------
 
-def host_fixed_available(config: ControllerConfig | None = None) -> bool:
-    """Whether the host library offers the fixed-point controller (``LibraryController(config,
-    "fixed")``, the C ABI's ``_q`` functions)."""
-    from .binding import LibraryController
-    try:
-        LibraryController(config or default_config(), "fixed")  # type: ignore[arg-type]
-    except (CraneServoError, AttributeError, TypeError):
-        return False
-    return True
-
-
 def host_voltages(config: ControllerConfig, stream: MeasurementStream, scalar: str) -> np.ndarray:
     """The host library's voltages on ``stream`` (:func:`crane_servo.parity.replay`)."""
     from .parity import replay
@@ -639,13 +627,14 @@ class PilResult:
         Its scalar.
     samples : int
         Samples replayed.
-    max_du_vs_host : float or None
-        max |du| [V] against the host library of the same scalar (None: the host has no
-        such controller, e.g. fixed point before the C ABI's ``_q`` functions exist).
+    max_du_vs_host : float
+        max |du| [V] against the host library of the same scalar.
     max_du_vs_double : float
         max |du| [V] against the host library in double.
-    tolerance_host, tolerance_double : float or None
-        The bounds those are held to (None: not checked).
+    tolerance_host : float
+        The bound ``max_du_vs_host`` is held to.
+    tolerance_double : float or None
+        The bound ``max_du_vs_double`` is held to (None: not checked, float images).
     first_fault : int or None
         First faulted sample.
     exit_status : int
@@ -657,9 +646,9 @@ class PilResult:
     image: str
     scalar: str
     samples: int
-    max_du_vs_host: float | None
+    max_du_vs_host: float
     max_du_vs_double: float
-    tolerance_host: float | None
+    tolerance_host: float
     tolerance_double: float | None
     first_fault: int | None
     exit_status: int
@@ -669,9 +658,8 @@ class PilResult:
     @property
     def passed(self) -> bool:
         """Whether the image ran cleanly and met every bound it is held to."""
-        ok = self.exit_status == 0 and self.first_fault is None
-        if self.tolerance_host is not None:
-            ok = ok and self.max_du_vs_host is not None and self.max_du_vs_host <= self.tolerance_host
+        ok = (self.exit_status == 0 and self.first_fault is None
+              and self.max_du_vs_host <= self.tolerance_host)
         if self.tolerance_double is not None:
             ok = ok and self.max_du_vs_double <= self.tolerance_double
         return ok
@@ -714,16 +702,9 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
     u = run.u[:n]
     du_double = float(np.max(np.abs(u - ref("double")[:n])))
     scalar = image.spec.scalar
-    if scalar == "fixed":
-        tol_host: float | None = FIXED_VS_HOST_FIXED_TOLERANCE_V
-        du_host = (float(np.max(np.abs(u - ref("fixed")[:n].astype(np.float32))))
-                   if host_fixed_available(config) else None)
-        if du_host is None:
-            tol_host = None
-        tol_double: float | None = FIXED_VS_DOUBLE_BOUND_V
-    else:
-        du_host = float(np.max(np.abs(u - ref(scalar)[:n].astype(np.float32))))
-        tol_host, tol_double = FLOAT_TOLERANCE_V, None
+    du_host = float(np.max(np.abs(u - ref(scalar)[:n].astype(np.float32))))
+    tol_host = FIXED_VS_HOST_FIXED_TOLERANCE_V if scalar == "fixed" else FLOAT_TOLERANCE_V
+    tol_double = FIXED_VS_DOUBLE_BOUND_V if scalar == "fixed" else None
     return PilResult(image.spec.name, scalar, n, du_host, du_double, tol_host, tol_double,
                      run.first_fault, run.exit_status, run.insn_per_step,
                      run.max_block_insn_per_step)
@@ -732,16 +713,14 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
 def format_pil(results: Sequence[PilResult]) -> list[str]:
     """Return the PIL comparison as text lines."""
     lines = [f"{'image':<15} {'scalar':<6} {'samples':>7} {'vs host same scalar':>22} "
-             f"{'vs host double':>16}  result"]
+             f"{'vs host double':>26}  result"]
     for r in results:
-        host = "n/a (no host fixed)" if r.max_du_vs_host is None else f"{r.max_du_vs_host:.3e} V"
-        if r.tolerance_host is not None:
-            host += f" <= {r.tolerance_host:.0e}"
+        host = f"{r.max_du_vs_host:.3e} V <= {r.tolerance_host:.0e}"
         dbl = f"{r.max_du_vs_double:.3e} V"
         if r.tolerance_double is not None:
             dbl += f" <= {r.tolerance_double:g}"
         fault = "" if r.first_fault is None else f" fault@{r.first_fault}"
-        lines.append(f"{r.image:<15} {r.scalar:<6} {r.samples:>7} {host:>22} {dbl:>16}  "
+        lines.append(f"{r.image:<15} {r.scalar:<6} {r.samples:>7} {host:>22} {dbl:>26}  "
                      f"{'pass' if r.passed else 'FAIL'}{fault}")
     return lines
 

@@ -7,9 +7,8 @@ once; the tests compare those runs with the host library on the same stream:
 
 * float images (M4F hard float, M3 and M0 soft float, the POSIX build): the host float
   library, bit for bit up to ``FLOAT_TOLERANCE_V`` (1e-6 V);
-* fixed-point images: the host fixed-point library (when the C ABI has it) and the host
-  double library within the fixed-point bound. Until the fixed-point controller exists these
-  comparisons are reported as xfail with the measured error, never as a pass.
+* fixed-point images: the host fixed-point library (the C ABI's ``_q`` functions) and the
+  host double library within the fixed-point bound.
 
 Plus the replay format, the safe state on a NaN measurement, the SysTick calibration and the
 budgets (instructions per step, controller flash and RAM). Tests needing QEMU are skipped only
@@ -19,7 +18,6 @@ where qemu-system-arm is not installed.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import os
 import shutil
 from pathlib import Path
@@ -45,25 +43,6 @@ needs_qemu = pytest.mark.skipif(not pil.qemu_available(),
 def _needs_tools(spec: pil.ImageSpec) -> None:
     if spec.cross and not pil.qemu_available():
         pytest.skip("qemu-system-arm is not installed (make system installs it)")
-
-
-@functools.cache
-def _fixed_pending() -> str | None:
-    """Why the fixed-point comparisons cannot pass yet (None once the controller exists).
-
-    The fixed-point controller is finished when the C ABI offers it (the ``_q`` functions,
-    ``LibraryController(config, "fixed")``); from then on every fixed-point check is strict.
-    """
-    if not pil.host_fixed_available():
-        return ("the fixed-point controller is still being written (no C ABI _q functions / "
-                "LibraryController(config, 'fixed') yet)")
-    return None
-
-
-def _xfail_if_fixed_pending(spec: pil.ImageSpec, message: str) -> None:
-    reason = _fixed_pending() if spec.scalar == "fixed" else None
-    if reason is not None:
-        pytest.xfail(f"{reason}; measured: {message}")
 
 
 @pytest.fixture(scope="session")
@@ -181,9 +160,6 @@ def test_image_replays_the_paper_experiment(runs, fw_stream, name):
     ok = all(np.all(phase[1400 * i:1400 * i + 900] == 1)
              and np.all(phase[1400 * i + 900:1400 * (i + 1)] == 2) for i in range(4))
     clean = run.first_fault is None and bool(np.all(run.records["status"] == 0))
-    if not (ok and clean):
-        _xfail_if_fixed_pending(spec, f"phases as planned: {ok}, no fault or refused move: "
-                                f"{clean} (statuses {sorted(set(run.records['status']))})")
     assert ok, "the trips did not run 900 + 500 samples each"
     assert clean, run.log
 
@@ -195,7 +171,6 @@ def test_float_image_matches_host_float_library(images, runs, fw_stream, referen
     result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
     # Same source, IEEE single precision, no FMA contraction: the image computes what the host
     # computes (observed: bit-identical on every board).
-    assert result.max_du_vs_host is not None
     assert result.max_du_vs_host <= pil.FLOAT_TOLERANCE_V, result
     assert result.passed, result
     # And float vs double stays what the library's own parity shows (mV level, not volts).
@@ -207,22 +182,15 @@ def test_fixed_image_within_fixed_bound_of_double(images, runs, fw_stream, refer
     spec = pil.IMAGES[name]
     _needs_tools(spec)
     result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
-    bound = pil.FIXED_VS_DOUBLE_BOUND_V
-    ok = result.first_fault is None and result.max_du_vs_double <= bound
-    _xfail_if_fixed_pending(spec, f"max |du| vs double = {result.max_du_vs_double:.3g} V "
-                            f"(bound {bound:g} V), first fault {result.first_fault}")
-    assert ok, result
+    assert result.first_fault is None, result
+    assert result.max_du_vs_double <= pil.FIXED_VS_DOUBLE_BOUND_V, result
 
 
 @pytest.mark.parametrize("name", FIXED_IMAGES)
 def test_fixed_image_matches_host_fixed_library(images, runs, fw_stream, references, name):
     spec = pil.IMAGES[name]
     _needs_tools(spec)
-    if _fixed_pending():
-        pytest.xfail(_fixed_pending())
     result = pil.compare_image(images(name), fw_stream, references=references, run=runs(name))
-    assert result.max_du_vs_host is not None
-    _xfail_if_fixed_pending(spec, f"max |du| vs host fixed = {result.max_du_vs_host:.3g} V")
     assert result.max_du_vs_host <= pil.FIXED_VS_HOST_FIXED_TOLERANCE_V, result
 
 
