@@ -9,6 +9,7 @@
 #include <new>
 #include <type_traits>
 
+#include "crane_servo/c_config.hpp"
 #include "crane_servo/servo.hpp"
 
 namespace cs = crane_servo;
@@ -86,7 +87,6 @@ struct Abi<double> {
     using Io = double;
     using Handle = cs_controller_d;
     using Config = cs_config_d;
-    using AxisConfig = cs_axis_config_d;
     using Signals = cs_signals_d;
 };
 template <>
@@ -94,7 +94,6 @@ struct Abi<float> {
     using Io = float;
     using Handle = cs_controller_f;
     using Config = cs_config_f;
-    using AxisConfig = cs_axis_config_f;
     using Signals = cs_signals_f;
 };
 
@@ -143,13 +142,6 @@ Io out_value(Q v)
 }
 
 template <typename S>
-cs::AxisConfig<S> to_cpp(const typename Abi<S>::AxisConfig& c)
-{
-    return {c.a,      c.b,      c.bd,    c.k_pos, c.k_vel,     c.l_pos,    c.l_vel,
-            c.c,      c.alpha1, c.alpha2, c.u_max, c.accel_max, c.speed_max};
-}
-
-template <typename S>
 cs_status to_cpp_uniform(const typename Abi<S>::Config* c, cs::Config<S>& out);
 
 // Converts and validates; on failure the last error says which rule broke.
@@ -180,18 +172,7 @@ cs_status to_cpp_uniform(const typename Abi<S>::Config* c, cs::Config<S>& out)
     if (c->enforce_passivity != 0 && c->enforce_passivity != 1) {
         return fail(CS_ERR_CONFIG, "enforce_passivity must be 0 or 1");
     }
-    out.ts = c->ts;
-    out.mass = c->mass;
-    out.gravity = c->gravity;
-    out.k_theta = c->k_theta;
-    out.rope_min = c->rope_min;
-    out.rope_max = c->rope_max;
-    out.swing_limit = c->swing_limit;
-    out.n_final = c->n_final;
-    out.n_correction = c->n_correction;
-    out.enforce_passivity = c->enforce_passivity == 1;
-    out.travel = to_cpp<S>(c->travel);
-    out.hoist = to_cpp<S>(c->hoist);
+    out = cs::from_c(*c);
     const cs::ConfigStatus status = cs::validate(out);
     if (status != cs::ConfigStatus::kOk) return fail(CS_ERR_CONFIG, cs::message(status));
     return succeed();

@@ -5,6 +5,7 @@
  */
 #include "controller_port.hpp"
 
+#include "crane_servo/c_config.hpp"
 #include "crane_servo/servo_controller.hpp"
 #include "crane_servo_gains.h"
 
@@ -40,44 +41,10 @@ using Controller = crane_servo::ServoController<Scalar>;
 /* The controller: static storage, no heap. */
 Controller g_controller;
 
-/* The header's double configuration as Config<double>; convert_config() then gives every field
- * its type in Config<Scalar> (one rounding each: for float exactly the library's own double ->
- * float conversion; for fixed point the field's Q format, refused if a value does not fit). */
-constexpr crane_servo::AxisConfig<double> axis_config(const cs_axis_config_d& a) {
-    crane_servo::AxisConfig<double> c{};
-    c.a = a.a;
-    c.b = a.b;
-    c.bd = a.bd;
-    c.k_pos = a.k_pos;
-    c.k_vel = a.k_vel;
-    c.l_pos = a.l_pos;
-    c.l_vel = a.l_vel;
-    c.c = a.c;
-    c.alpha1 = a.alpha1;
-    c.alpha2 = a.alpha2;
-    c.u_max = a.u_max;
-    c.accel_max = a.accel_max;
-    c.speed_max = a.speed_max;
-    return c;
-}
-
-constexpr crane_servo::Config<double> gains_config() {
-    const cs_config_d& g = crane_servo_gains_d;
-    crane_servo::Config<double> c{};
-    c.ts = g.ts;
-    c.mass = g.mass;
-    c.gravity = g.gravity;
-    c.k_theta = g.k_theta;
-    c.rope_min = g.rope_min;
-    c.rope_max = g.rope_max;
-    c.swing_limit = g.swing_limit;
-    c.n_final = g.n_final;
-    c.n_correction = g.n_correction;
-    c.enforce_passivity = g.enforce_passivity != 0;
-    c.travel = axis_config(g.travel);
-    c.hoist = axis_config(g.hoist);
-    return c;
-}
+/* The header's double configuration is crane_servo::from_c(crane_servo_gains_d);
+ * convert_config() then gives every field its type in Config<Scalar> (one rounding each: for
+ * float exactly the library's own double -> float conversion; for fixed point the field's Q
+ * format, refused if a value does not fit). */
 
 /* The header's configuration in Config<Scalar> (convert_config: nullptr when every value fits
  * its format), validated with its derived coefficients (prepare), all at compile time. */
@@ -88,7 +55,7 @@ struct Converted {
 
 constexpr Converted convert_gains() {
     Converted r{};
-    r.refused = crane_servo::convert_config(gains_config(), r.config);
+    r.refused = crane_servo::convert_config(crane_servo::from_c(crane_servo_gains_d), r.config);
     return r;
 }
 
