@@ -6,6 +6,7 @@ packages=(
   gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   qemu-system-arm
   clang libclang-rt-14-dev
+  doxygen libusb-1.0-0
   python3 python3-venv python3-pip
 )
 missing=()
