@@ -1,0 +1,193 @@
+"""Reading a TOML/JSON document and checking its fields, with errors that say where.
+
+Every user file (crane, scenario, sweep, RT-DAC profile) goes through :func:`read_document` and
+:class:`Document`, so a refused file always reads ``FILE: FIELD: RULE`` and an unknown key comes
+with the nearest known one (``did you mean 'mass_kg'?``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping
+
+from ..errors import ConfigError
+
+__all__ = ["Document", "FileError", "read_document"]
+
+
+class FileError(ConfigError):
+    """A user file that cannot be read, or a field of it that breaks a rule."""
+
+
+def read_document(path: str | Path) -> "Document":
+    """Read a ``.toml`` or ``.json`` file into a :class:`Document`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file; its suffix picks the parser (``.json`` is JSON, anything else TOML).
+
+    Raises
+    ------
+    FileError
+        The file is missing or unreadable, or not valid TOML/JSON (with the parser's line).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise FileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise FileError(f"{path}: not a UTF-8 text file") from None
+    try:
+        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise FileError(f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'TOML'}:"
+                        f" {exc}") from None
+    if not isinstance(data, dict):
+        raise FileError(f"{path}: the top level must be a table")
+    return Document(data, str(path), "")
+
+
+class Document:
+    """A table of a user file, read field by field with checks that name the field.
+
+    Read every field through the typed getters, then call :meth:`done`, which refuses keys that
+    were never read (unknown keys, with the nearest known one suggested).
+
+    Parameters
+    ----------
+    data : mapping
+        The table.
+    file : str
+        The file name, for messages.
+    where : str
+        Dotted path of this table in the file (``""`` at the top).
+    """
+
+    def __init__(self, data: Mapping[str, Any], file: str, where: str) -> None:
+        self.data = dict(data)
+        self.file = file
+        self.where = where
+        self._read: set[str] = set()
+
+    # -- messages -----------------------------------------------------------------------------
+    def field(self, key: str) -> str:
+        """The dotted name of ``key`` in this table."""
+        return f"{self.where}.{key}" if self.where else key
+
+    def error(self, key: str, rule: str) -> FileError:
+        """A :class:`FileError` ``FILE: FIELD: RULE`` for ``key`` (returned, to be raised)."""
+        return FileError(f"{self.file}: {self.field(key)}: {rule}")
+
+    # -- presence -----------------------------------------------------------------------------
+    def has(self, key: str) -> bool:
+        """True when ``key`` is present."""
+        return key in self.data
+
+    def _get(self, key: str, default: Any, required: bool) -> Any:
+        self._read.add(key)
+        if key in self.data:
+            return self.data[key]
+        if required:
+            raise self.error(key, "is required")
+        return default
+
+    # -- typed getters ------------------------------------------------------------------------
+    def number(self, key: str, default: float | None = None, *, required: bool = False,
+               min: float | None = None, max: float | None = None,
+               min_exclusive: bool = False, max_exclusive: bool = False) -> float:
+        """A finite number, optionally within bounds (inclusive unless told otherwise)."""
+        value = self._get(key, default, required or default is None)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(key, f"must be finite, got {value!r}")
+        if min is not None and (value <= min if min_exclusive else value < min):
+            raise self.error(key, f"must be {'>' if min_exclusive else '>='} {min:g}, "
+                                  f"got {value:g}")
+        if max is not None and (value >= max if max_exclusive else value > max):
+            raise self.error(key, f"must be {'<' if max_exclusive else '<='} {max:g}, "
+                                  f"got {value:g}")
+        return value
+
+    def integer(self, key: str, default: int | None = None, *, required: bool = False,
+                min: int | None = None, max: int | None = None) -> int:
+        """An integer, optionally within inclusive bounds."""
+        value = self._get(key, default, required or default is None)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"must be an integer, got {value!r}")
+        if (min is not None and value < min) or (max is not None and value > max):
+            raise self.error(key, f"must be in [{min if min is not None else '-inf'}, "
+                                  f"{max if max is not None else 'inf'}], got {value}")
+        return value
+
+    def boolean(self, key: str, default: bool | None = None, *, required: bool = False) -> bool:
+        """A boolean (``true``/``false``)."""
+        value = self._get(key, default, required or default is None)
+        if not isinstance(value, bool):
+            raise self.error(key, f"must be true or false, got {value!r}")
+        return value
+
+    def string(self, key: str, default: str | None = None, *, required: bool = False,
+               choices: Iterable[str] | None = None) -> str:
+        """A string, optionally one of ``choices``."""
+        value = self._get(key, default, required or default is None)
+        if not isinstance(value, str):
+            raise self.error(key, f"must be a string, got {value!r}")
+        if choices is not None:
+            options = list(choices)
+            if value not in options:
+                raise self.error(key, f"must be one of {', '.join(map(repr, options))}, got "
+                                      f"{value!r}{_suggest(value, options)}")
+        return value
+
+    def numbers(self, key: str, default: Iterable[float] | None = None, *,
+                required: bool = False, length: int | None = None) -> tuple[float, ...]:
+        """A list of finite numbers, optionally of a given length."""
+        value = self._get(key, None if default is None else list(default),
+                          required or default is None)
+        if not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                              for v in value):
+            raise self.error(key, f"must be a list of numbers, got {value!r}")
+        if length is not None and len(value) != length:
+            raise self.error(key, f"must have {length} numbers, got {len(value)}")
+        if not all(math.isfinite(v) for v in value):
+            raise self.error(key, f"must be finite, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def table(self, key: str, *, required: bool = False) -> "Document":
+        """A sub-table (an empty one when absent and not required)."""
+        value = self._get(key, {}, required)
+        if not isinstance(value, dict):
+            raise self.error(key, f"must be a table, got {value!r}")
+        return Document(value, self.file, self.field(key))
+
+    def tables(self, key: str, *, required: bool = False) -> Iterator["Document"]:
+        """An array of tables (``[[key]]`` in TOML), each as a :class:`Document`."""
+        value = self._get(key, [], required)
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(key, "must be an array of tables")
+        if required and not value:
+            raise self.error(key, "needs at least one entry")
+        for i, item in enumerate(value):
+            yield Document(item, self.file, f"{self.field(key)}[{i}]")
+
+    # -- the end ------------------------------------------------------------------------------
+    def done(self) -> None:
+        """Refuse every key that was not read: unknown, with the nearest known key suggested."""
+        unknown = [k for k in self.data if k not in self._read]
+        if unknown:
+            key = unknown[0]
+            raise self.error(key, f"unknown key{_suggest(key, sorted(self._read))}")
+
+
+def _suggest(word: str, options: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the nearest option, or ``""``."""
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
