@@ -42,8 +42,10 @@ def paper(gains):
 
 
 def _run(gains, scenario, build_root, wrap=None, info=None, pacing=None):
+    info = info if info is not None else LaunchInfo()
     with launch(IMAGE, build_root, build=False, info=info) as port:
-        return run_hil(gains, scenario, wrap(port) if wrap else port, pacing, target="host")
+        return run_hil(gains, scenario, wrap(port) if wrap else port, pacing, target="host",
+                       pids=[info.pid])
 
 
 @pytest.fixture(scope="module")
@@ -168,6 +170,7 @@ def test_real_time_with_one_percent_corrupted_frames_tracks_or_stops_safely(gain
 
     trip = _one_trip(gains, paper)
     result = _run(gains, trip, build_root, wrap, pacing=RealTime(ts))
+    assert result.scheduling  # a real-time run reports its scheduling (SCHED_FIFO as root)
     hits = holder["port"].counts()
     s = result.stats
     # a round trip per sample (but the last, when the watchdog's fault report ended the run)

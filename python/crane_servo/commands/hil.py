@@ -30,12 +30,16 @@ def _run(args: argparse.Namespace) -> int:
     timeout = (args.timeout_ms if args.timeout_ms is not None else 200.0 if qemu else 5.0) / 1e3
 
     def one(realtime: bool) -> "hil.HilResult":
+        from ..experiments.hil_launch import LaunchInfo
+
         pacing = RealTime(config.ts) if realtime else Lockstep(timeout, args.retries)
+        info = LaunchInfo()
         with hil.open_target(args.firmware, config, gains.crane.resolution, port=args.port,
-                             build_root=args.build_root, baudrate=args.baud) as port:
+                             build_root=args.build_root, baudrate=args.baud,
+                             info=info) as port:
             return hil.run_hil(gains, scenario, port, pacing,
                                target=args.port or args.firmware, progress=Progress(),
-                               kick=5e-4 if qemu else None)
+                               kick=5e-4 if qemu else None, pids=[info.pid])
 
     if args.bench:
         lock, real = one(False), one(True)
@@ -47,7 +51,8 @@ def _run(args: argparse.Namespace) -> int:
               f"{max(lock.comparison['u_x'].max_abs, lock.comparison['u_l'].max_abs):.3g} V")
         print(f"real time (Ts = {config.ts * 1e3:g} ms): round trip p50 {lat.p50 * 1e6:.0f} us, "
               f"p99 {lat.p99 * 1e6:.0f} us, max {lat.max * 1e6:.0f} us; deadline misses "
-              f"{real.stats.deadline_misses}, late sends {real.stats.late_sends}")
+              f"{real.stats.deadline_misses}, late sends {real.stats.late_sends}; "
+              f"{real.scheduling}")
         print(f"link occupancy, {per} bytes per sample x 8 bits / Ts: "
               f"{link_occupancy(per, config.ts, 115200):.1%} at 115200 baud, "
               f"{link_occupancy(per, config.ts, 1_000_000):.1%} at 1000000 baud "

@@ -31,7 +31,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import TYPE_CHECKING, Any, Iterator, Sequence
 
 import numpy as np
 
@@ -39,6 +39,7 @@ from ..controller.binding import LibraryController
 from ..controller.config import ControllerConfig, HoistZone, Status
 from ..design.gains import Gains
 from ..errors import ConfigError, TransportError
+from ..links.realtime import realtime_section
 from ..links.serial.pacing import Lockstep, Pacing, link_occupancy
 from ..links.serial.session import CountCodec, LinkStats, SerialController
 from ..links.serial.transport import FrameStream, SerialLike
@@ -49,6 +50,9 @@ from .compare import TraceComparison, compare_traces
 from .metrics import trip_metrics
 from .paper import Run, Scenario
 from .trace import PLANT_COLUMNS, Trace
+
+if TYPE_CHECKING:
+    from .hil_launch import LaunchInfo
 
 __all__ = ["TARGETS", "Target", "BoardCounts", "HilResult", "open_target", "run_hil",
            "reference_run", "write_hil_outputs", "hil_lines", "COMPARED_COLUMNS",
@@ -132,6 +136,8 @@ class HilResult:
     error: str | None = None
     #: The link's controller (send times, commands, fault reports), after the run.
     controller: SerialController | None = None
+    #: The scheduling of a real-time run (:meth:`RealtimeInfo.describe`), "" in lockstep.
+    scheduling: str = ""
 
     @property
     def identical(self) -> bool:
@@ -147,6 +153,7 @@ class HilResult:
             "samples": len(self.run.trace), "wall_s": round(self.wall_s, 4),
             "samples_per_s": round(len(self.run.trace) / self.wall_s, 1) if self.wall_s else None,
             "link": self.stats.as_dict(), "error": self.error,
+            "scheduling": self.scheduling or None,
             "comparison": {"reference": f"library {self.reference.scalar}, in-process",
                            "identical_u": self.identical,
                            "rows": [c.n_compared, c.len_a, c.len_b],
@@ -166,7 +173,8 @@ def frame_bytes_per_sample() -> int:
 @contextlib.contextmanager
 def open_target(target: str, config: ControllerConfig, resolution: Any,
                 port: str | None = None, build_root: str | Path | None = None,
-                baudrate: int = 1_000_000) -> Iterator[SerialLike]:
+                baudrate: int = 1_000_000,
+                info: "LaunchInfo | None" = None) -> Iterator[SerialLike]:
     """Start the board of ``target`` (build, launch) and yield its port; stop it after.
 
     Parameters
@@ -184,6 +192,8 @@ def open_target(target: str, config: ControllerConfig, resolution: Any,
         Folder of the ``fw-<image>`` builds (default ``<source>/build``).
     baudrate : int
         Line rate of a real port.
+    info : LaunchInfo, optional
+        Filled with the started firmware's command and process id (and its end).
 
     Raises
     ------
@@ -209,7 +219,7 @@ def open_target(target: str, config: ControllerConfig, resolution: Any,
         yield PeerPort(config, spec.scalar, resolution)
         return
     from . import hil_launch
-    with hil_launch.launch(spec.image, build_root) as p:
+    with hil_launch.launch(spec.image, build_root, info=info) as p:
         yield p
 
 
@@ -273,7 +283,8 @@ def _hil_metrics(trace: Trace, reference: Trace, scenario: Scenario, gains: Gain
 
 def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing | None = None,
             target: str = "port", progress: ProgressFn | None = None,
-            hello_timeout: float = 10.0, kick: float | None = None) -> HilResult:
+            hello_timeout: float = 10.0, kick: float | None = None,
+            pids: Sequence[int] = ()) -> HilResult:
     """Run ``scenario`` with the controller on the board behind ``port``, then compare.
 
     Parameters
@@ -294,6 +305,10 @@ def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing |
         How long the board's hello is awaited [s].
     kick : float, optional
         Idle ``0x00`` interval while waiting (:class:`SerialController`; QEMU: 1e-3).
+    pids : sequence of int
+        The board's processes (host firmware, QEMU): with real-time pacing they share the
+        harness's :func:`~crane_servo.links.realtime.realtime_section` (SCHED_FIFO where
+        permitted, no garbage collection mid-run).
 
     Returns
     -------
@@ -317,14 +332,15 @@ def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing |
     recorder = _Recorder(controller, plant, config.ts, config.n_final + config.n_correction,
                          _trips(gains, scenario))
     error: str | None = None
-    started = time.perf_counter()
-    try:
-        result = _loop(gains, scenario, recorder, plant, initial, progress)
-        trace, final_state = result.trace, result.final_state
-    except TransportError as exc:
-        error = str(exc)
-        trace, final_state = recorder.trace(), plant.state
-    wall = time.perf_counter() - started
+    with realtime_section(pids, enabled=pacing.realtime) as rt:
+        started = time.perf_counter()
+        try:
+            result = _loop(gains, scenario, recorder, plant, initial, progress)
+            trace, final_state = result.trace, result.final_state
+        except TransportError as exc:
+            error = str(exc)
+            trace, final_state = recorder.trace(), plant.state
+        wall = time.perf_counter() - started
     if error is None:
         with contextlib.suppress(TransportError):
             controller.telemetry()
@@ -340,7 +356,7 @@ def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing |
                                 name_a=f"in-process {controller.scalar}",
                                 name_b=f"HIL {target}")
     return HilResult(target, pacing.name, run, reference, comparison, stats, wall, hello, error,
-                     controller)
+                     controller, rt.describe() if pacing.realtime else "")
 
 
 class _Recorder:
@@ -426,7 +442,8 @@ def hil_lines(result: HilResult, ts: float) -> list[str]:
         f"{s.retransmits}, stale replies {s.stale_replies}, fault reports {s.fault_reports}"
         + (f", idle bytes {s.kicks}" if s.kicks else ""),
         f"round trip: p50 {lat.p50 * 1e6:.0f} us, p99 {lat.p99 * 1e6:.0f} us, max "
-        f"{lat.max * 1e6:.0f} us; deadline misses {s.deadline_misses}",
+        f"{lat.max * 1e6:.0f} us; deadline misses {s.deadline_misses}"
+        + (f"; {result.scheduling}" if result.scheduling else ""),
         f"bytes per sample {per:.1f}: link occupancy "
         f"{link_occupancy(per, ts, 115200):.1%} at 115200 baud, "
         f"{link_occupancy(per, ts, 1_000_000):.1%} at 1000000 (x 8 bits / Ts)",

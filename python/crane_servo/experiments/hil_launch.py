@@ -120,6 +120,8 @@ class LaunchInfo:
     """What a :func:`launch` ran, and how it ended."""
 
     command: list[str] = field(default_factory=list)
+    #: The process id while it runs (real-time scheduling of a paced run), 0 before.
+    pid: int = 0
     status: int | None = None
     log: str = ""
 
@@ -157,11 +159,15 @@ def launch(image_name: str, build_root: str | Path | None = None, icount: bool =
             cmd = qemu_hil_command(image.elf, str(spec.machine), tcp, icount,
                                    require_tool("qemu-system-arm"))
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+            if info is not None:
+                info.pid = proc.pid
             url = f"socket://127.0.0.1:{tcp}"
         else:
             cmd = host_command(image.elf)
             proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                     stderr=log)
+            if info is not None:
+                info.pid = proc.pid
             url = _read_line(proc, START_TIMEOUT)
             if not url:
                 _stop(proc)
