@@ -87,6 +87,14 @@ def gains() -> Gains:
 
 
 @pytest.fixture(scope="session")
+def paper_runs(gains):
+    """The paper's experiment (library, double): ``{"swing_control": Run, "no_swing_control": Run}``."""
+    from crane_servo.experiments.paper import paper_experiment
+
+    return paper_experiment(gains, backend="library", scalar="double")
+
+
+@pytest.fixture(scope="session")
 def stream(gains):
     """The paper's four trips with swing control, recorded from the twin on the plant."""
     from crane_servo.experiments.parity import record_stream

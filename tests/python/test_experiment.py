@@ -13,8 +13,8 @@ from crane_servo.model.trips import paper_trips
 
 
 @pytest.fixture(scope="module")
-def runs(gains):
-    return paper_experiment(gains, backend="library", scalar="double")
+def runs(paper_runs):
+    return paper_runs
 
 
 def _trips(runs):
