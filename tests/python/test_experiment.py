@@ -6,7 +6,6 @@ import json
 
 import pytest
 
-from crane_servo.experiments.paper import paper_experiment
 from crane_servo.experiments.report import largest, metrics_table, write_outputs
 from crane_servo.experiments.trace import TRACE_COLUMNS, Trace
 from crane_servo.model.trips import paper_trips
