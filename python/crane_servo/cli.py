@@ -14,7 +14,7 @@ from .errors import CraneServoError
 __all__ = ["main"]
 
 # Listed first in ``--help``, in this order; any other command module follows by name.
-_FIRST = ("paper", "design", "parity", "bench", "firmware", "hil", "compare")
+_FIRST = ("paper", "run", "design", "parity", "bench", "firmware", "hil", "compare")
 
 
 def _command_modules() -> list[str]:

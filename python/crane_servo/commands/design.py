@@ -1,4 +1,4 @@
-"""``crane-servo design``: the gains, printed and written as JSON and a C header."""
+"""``crane-servo design``: the gains, printed and written as JSON and a C header, with margins."""
 
 from __future__ import annotations
 
@@ -11,10 +11,17 @@ __all__ = ["register"]
 def _run(args: argparse.Namespace) -> int:
     from ..design.codegen import write_header
     from ..design.gains import design
+    from ..design.margins import design_margins
     from ..experiments.report import staged_folder
 
-    gains = design()
+    if args.crane is not None:
+        from ..files.crane import load_crane
+        gains = load_crane(args.crane).design()  # refused files write nothing
+    else:
+        gains = design()
     print(gains.summary())
+    margins = design_margins(gains)
+    print(margins.summary())
     out = Path(args.out)
     with staged_folder(args.out) as stage:  # both files or neither
         gains.to_json(stage / "gains.json")
@@ -25,6 +32,9 @@ def _run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``design`` to the command line."""
-    p = sub.add_parser("design", help="design the gains, print them, write JSON and header")
+    p = sub.add_parser("design", help="design the gains, print them and their margins, write "
+                       "JSON and header")
+    p.add_argument("--crane", default=None, metavar="FILE",
+                   help="crane file (.toml or .json; default: the paper's crane)")
     p.add_argument("--out", default="out/design", help="output folder (default out/design)")
     p.set_defaults(func=_run)

@@ -1,30 +1,49 @@
-"""``crane-servo paper``: the paper's experiment on the simulated crane, report and plots."""
+"""``crane-servo paper``: the paper's experiment on the simulated crane, report and plots.
+
+The experiment is the packaged paper files (``crane_servo/files/paper/crane.toml`` and
+``scenario.toml``, equal to ``examples/crane_paper.toml`` / ``examples/scenario_paper.toml``),
+run as ``crane-servo run`` runs any pair.
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from .progress import Progress
 
-__all__ = ["register"]
+__all__ = ["register", "paper_files"]
+
+
+def paper_files() -> tuple[Path, Path]:
+    """Return the packaged paper crane and scenario files."""
+    folder = Path(__file__).resolve().parent.parent / "files" / "paper"
+    return folder / "crane.toml", folder / "scenario.toml"
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..design.gains import design
-    from ..experiments.paper import paper_experiment
-    from ..experiments.report import largest, metrics_table, staged_folder, write_outputs
+    from ..experiments.report import largest, metrics_table, staged_folder
+    from ..experiments.scenario_run import run_files, write_results
+    from ..files.crane import load_crane
+    from ..files.scenario import load_scenario
 
-    gains = design()
+    crane_path, scenario_path = paper_files()
+    crane = load_crane(crane_path)
+    # Provenance without this machine's install path.
+    crane = dataclasses.replace(crane, source=dataclasses.replace(
+        crane.source, path="crane_servo/files/paper/crane.toml"))  # type: ignore[arg-type]
+    scenario = load_scenario(scenario_path, crane=crane)
+    scenario = dataclasses.replace(scenario, source="crane_servo/files/paper/scenario.toml")
+    gains = crane.design()
     print(gains.summary())
     print(f"paper experiment: 4 trips with and without swing control "
           f"(backend {args.backend}, scalar {args.scalar})")
-    runs = {}
     with staged_folder(args.out) as stage:  # a failed run leaves the old output, never half
-        for name, run in paper_experiment(gains, args.backend, args.scalar,
-                                          progress=Progress()).items():
-            runs[name] = run
-        write_outputs(runs, gains, stage, plots=not args.no_plots)
+        result = run_files(crane, scenario, args.backend, args.scalar, progress=Progress(),
+                           gains=gains)
+        write_results(result, stage, plots=not args.no_plots)
+    runs = result.runs
     out = Path(args.out)
     print(metrics_table(runs))
     swing = largest(runs, "max_swing_deg")

@@ -97,7 +97,17 @@ class Document:
             raise self.error(key, "is required")
         return default
 
+    def known(self, *keys: str) -> None:
+        """Count ``keys`` as known (read) without reading them: optional keys that are absent
+        still get suggested for a misspelt one, and are not refused by :meth:`done`."""
+        self._read.update(keys)
+
     # -- typed getters ------------------------------------------------------------------------
+    def optional_number(self, key: str, **bounds: Any) -> float | None:
+        """A finite number as :meth:`number` (same bounds), or None when absent."""
+        self.known(key)
+        return self.number(key, required=True, **bounds) if key in self.data else None
+
     def number(self, key: str, default: float | None = None, *, required: bool = False,
                min: float | None = None, max: float | None = None,
                min_exclusive: bool = False, max_exclusive: bool = False) -> float:
