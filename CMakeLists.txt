@@ -74,7 +74,9 @@ target_link_libraries(crane_servo_servo INTERFACE Eigen3::Eigen)
 # One source, built as a shared library (Python harness) and a static one (firmware, C/C++
 # programs). No exceptions or RTTI: nothing can be thrown across the ABI.
 function(crane_servo_add_c_api target type)
-  add_library(${target} ${type} ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp)
+  add_library(${target} ${type} ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp
+              ${PROJECT_SOURCE_DIR}/src/crane_servo_c_batch.cpp
+              ${PROJECT_SOURCE_DIR}/src/crane_servo_c_baselines.cpp)
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -119,17 +121,32 @@ if(NOT CMAKE_CROSSCOMPILING)
       SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   endif()
   list(APPEND _crane_servo_installed_targets crane_servo)
+
+  # The compiled batched plant + closed loop of the sweeps (src/sim/, crane_servo_sim.h):
+  # host only, loaded by crane_servo.sim.batch next to libcrane_servo. -ffp-contract=off:
+  # bit-identical to the Python plant (python/crane_servo/sim).
+  add_library(crane_servo_sim SHARED ${PROJECT_SOURCE_DIR}/src/sim/crane_servo_sim.cpp)
+  target_include_directories(crane_servo_sim PRIVATE ${PROJECT_SOURCE_DIR}/src/sim)
+  target_link_libraries(crane_servo_sim PRIVATE crane_servo ${CRANE_SERVO_LIBM})
+  target_compile_options(crane_servo_sim PRIVATE -fno-exceptions -fno-rtti -ffp-contract=off)
+  set_target_properties(crane_servo_sim PROPERTIES
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN")
+  crane_servo_strict(crane_servo_sim)
 endif()
 
 # ---- Install ---------------------------------------------------------------------------------
 if(CRANE_SERVO_PYTHON)
   # scikit-build-core: the library and its C header go into the wheel, nothing else.
-  install(TARGETS crane_servo
+  install(TARGETS crane_servo crane_servo_sim
           LIBRARY DESTINATION crane_servo/_lib
           RUNTIME DESTINATION crane_servo/_lib)
+  install(FILES ${PROJECT_SOURCE_DIR}/src/sim/crane_servo_sim.h
+          DESTINATION crane_servo/_lib/include/crane_servo)
   # The C header (cffi reads its declarations) and the fixed-point formats (the HIL harness
   # converts counts as the fixed-point images do).
   install(FILES ${PROJECT_SOURCE_DIR}/include/crane_servo/crane_servo.h
+                ${PROJECT_SOURCE_DIR}/include/crane_servo/crane_servo_baselines.h
                 ${PROJECT_SOURCE_DIR}/include/crane_servo/fixed_formats_paper.hpp
           DESTINATION crane_servo/_lib/include/crane_servo)
 else()

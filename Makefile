@@ -8,7 +8,7 @@ CLI       := $(VENV)/bin/crane-servo
 SOURCES   := $(shell find python include src cmake firmware_sim -type f -not -name '*.pyc' 2>/dev/null) \
              CMakeLists.txt pyproject.toml
 
-.PHONY: all demo test ctest pytest system install bench fuzz clean
+.PHONY: all demo test ctest pytest system install bench sweep fuzz clean docs
 
 all: test
 
@@ -27,8 +27,22 @@ install: $(VENV)/.installed
 demo: install
 	$(CLI) paper --out out/paper
 
+# Every benchmark, each printing its figures: controller step and plant, HIL over the pty
+# (lockstep + real time), RT-DAC (codec, UDP exchange, real-time run), sweep throughput.
 bench: install
 	$(CLI) bench
+	$(CLI) hil --firmware host --bench
+	$(CLI) rtdac --bench
+	$(CLI) sweep-bench
+
+# The full default Monte Carlo sweep (16,384 scenarios) -> out/sweep/.
+sweep: install
+	$(CLI) sweep sweeps/default.toml --out out/sweep
+
+# The documentation site -> out/docs/index.html: Sphinx with -W (a warning, e.g. a broken
+# reference or an undocumented public name, fails), Doxygen for the headers (docs/conf.py).
+docs: install
+	$(PY) -m sphinx -W --keep-going -q -b html -d build/docs/doctrees docs out/docs
 
 ctest: system
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release

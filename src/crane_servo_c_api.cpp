@@ -66,6 +66,9 @@ static_assert(cs::flag::kSaturatedTravel == CS_FLAG_SAT_X &&
 static_assert(static_cast<int>(cs::CorrectionMode::kPaper) == CS_CORRECTION_PAPER &&
                   static_cast<int>(cs::CorrectionMode::kSmooth) == CS_CORRECTION_SMOOTH,
               "correction modes must match crane_servo.h");
+static_assert(static_cast<int>(cs::ControllerMode::kPaper) == CS_MODE_PAPER &&
+                  static_cast<int>(cs::ControllerMode::kEnhanced) == CS_MODE_ENHANCED,
+              "controller modes must match crane_servo.h");
 static_assert(static_cast<int>(cs::Phase::kIdle) == CS_PHASE_IDLE &&
                   static_cast<int>(cs::Phase::kMotion) == CS_PHASE_MOTION &&
                   static_cast<int>(cs::Phase::kCorrection) == CS_PHASE_CORRECTION,
@@ -196,6 +199,9 @@ cs_status to_cpp_uniform(const typename Abi<S>::Config* c, cs::Config<S>& out)
     }
     if (c->correction != CS_CORRECTION_PAPER && c->correction != CS_CORRECTION_SMOOTH) {
         return fail(CS_ERR_CONFIG, "correction must be CS_CORRECTION_PAPER or _SMOOTH");
+    }
+    if (c->mode != CS_MODE_PAPER && c->mode != CS_MODE_ENHANCED) {
+        return fail(CS_ERR_CONFIG, "mode must be CS_MODE_PAPER or CS_MODE_ENHANCED");
     }
     out = cs::from_c(*c);
     const cs::ConfigStatus status = cs::validate(out);

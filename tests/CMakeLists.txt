@@ -7,7 +7,9 @@ set(CRANE_SERVO_SANITIZERS -fsanitize=address,undefined,enum -fno-sanitize-recov
     -fno-omit-frame-pointer)
 
 # The C ABI once more, sanitized, for the sanitized test executables.
-add_library(crane_servo_c_api_asan STATIC ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp)
+add_library(crane_servo_c_api_asan STATIC ${PROJECT_SOURCE_DIR}/src/crane_servo_c_api.cpp
+            ${PROJECT_SOURCE_DIR}/src/crane_servo_c_batch.cpp
+            ${PROJECT_SOURCE_DIR}/src/crane_servo_c_baselines.cpp)
 target_link_libraries(crane_servo_c_api_asan PUBLIC crane_servo_servo)
 target_compile_options(crane_servo_c_api_asan PRIVATE -fno-exceptions -fno-rtti -ffp-contract=off
                        ${CRANE_SERVO_SANITIZERS})

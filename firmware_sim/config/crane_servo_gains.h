@@ -62,6 +62,22 @@ CRANE_SERVO_GAINS_STORAGE cs_config_d crane_servo_gains_d = {
         0.1, /* speed_max */
     }, /* hoist */
     0u, /* correction */
+    0u, /* mode */
+    {
+        0.0, /* obs_theta */
+        0.0, /* obs_omega */
+        0.0, /* k_angle */
+        0.0, /* k_rate */
+        0.0, /* k_excursion */
+        0.0, /* k_excursion_rate */
+        0.0, /* travel_l_pos */
+        0.0, /* travel_l_vel */
+        0.0, /* travel_l_dist */
+        0.0, /* hoist_l_pos */
+        0.0, /* hoist_l_vel */
+        0.0, /* hoist_l_dist */
+        0.0, /* dist_max */
+    }, /* enhanced */
 };
 
 CRANE_SERVO_GAINS_STORAGE cs_config_f crane_servo_gains_f = {
@@ -106,6 +122,22 @@ CRANE_SERVO_GAINS_STORAGE cs_config_f crane_servo_gains_f = {
         0.10000000149011612f, /* speed_max */
     }, /* hoist */
     0u, /* correction */
+    0u, /* mode */
+    {
+        0.0f, /* obs_theta */
+        0.0f, /* obs_omega */
+        0.0f, /* k_angle */
+        0.0f, /* k_rate */
+        0.0f, /* k_excursion */
+        0.0f, /* k_excursion_rate */
+        0.0f, /* travel_l_pos */
+        0.0f, /* travel_l_vel */
+        0.0f, /* travel_l_dist */
+        0.0f, /* hoist_l_pos */
+        0.0f, /* hoist_l_vel */
+        0.0f, /* hoist_l_dist */
+        0.0f, /* dist_max */
+    }, /* enhanced */
 };
 
 #endif /* CRANE_SERVO_GAINS_H */

@@ -39,6 +39,14 @@ constexpr Config<S> config_from_c(const CConfig& c)
     out.correction = c.correction == 0 ? CorrectionMode::kPaper
                      : c.correction == 1 ? CorrectionMode::kSmooth
                                          : static_cast<CorrectionMode>(0xFF);
+    out.mode = c.mode == 0 ? ControllerMode::kPaper
+               : c.mode == 1 ? ControllerMode::kEnhanced
+                             : static_cast<ControllerMode>(0xFF);
+    const auto& e = c.enhanced;
+    out.enhanced = {e.obs_theta,    e.obs_omega,    e.k_angle,      e.k_rate,
+                    e.k_excursion,  e.k_excursion_rate, e.travel_l_pos, e.travel_l_vel,
+                    e.travel_l_dist, e.hoist_l_pos, e.hoist_l_vel,  e.hoist_l_dist,
+                    e.dist_max};
     return out;
 }
 

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "crane_servo/enhanced_config.hpp"
 #include "crane_servo/lspb.hpp"
 #include "crane_servo/numerics.hpp"
 #include "crane_servo/scalar_traits.hpp"
@@ -81,6 +82,8 @@ struct Config {
     AxisConfig<S> travel{};
     AxisConfig<S> hoist{};
     CorrectionMode correction{CorrectionMode::kPaper};  // C zero-initialised: the paper's
+    ControllerMode mode{ControllerMode::kPaper};        // likewise (docs/enhanced_mode.md)
+    EnhancedConfig<S> enhanced{};                       // used in the enhanced mode only
 };
 
 // Per-axis rules, in the order they are checked. The travel and hoist blocks of ConfigStatus
@@ -130,6 +133,8 @@ enum class ConfigStatus : std::uint8_t {
     kHoistObserver,
     kFixedFormat,  // fixed point: a derived coefficient does not fit its format
     kCorrectionMode,  // correction not paper/smooth, or smooth with n_correction < 8
+    kEnhancedMode,    // mode not paper/enhanced; enhanced without smooth correction or in fixed point
+    kEnhancedGains,   // enhanced: dist_max <= 0 or an augmented observer not stable
 };
 
 constexpr ConfigStatus axis_status(ConfigStatus first, AxisRule rule)
@@ -185,6 +190,12 @@ constexpr const char* message(ConfigStatus status)
         return "a coefficient derived from the configuration does not fit its fixed-point format";
     case ConfigStatus::kCorrectionMode:
         return "correction must be paper or smooth; smooth needs n_correction >= 8";
+    case ConfigStatus::kEnhancedMode:
+        return "mode must be paper or enhanced; enhanced needs correction = smooth and a "
+               "floating-point scalar";
+    case ConfigStatus::kEnhancedGains:
+        return "enhanced: dist_max must be > 0 and the augmented observers' eigenvalues "
+               "strictly inside the unit circle";
     }
     return "unknown configuration status";
 }
@@ -204,6 +215,67 @@ constexpr bool schur_stable_2x2(S m00, S m01, S m10, S m11)
     const S abs_a0 = a0 < zero ? -a0 : a0;
     const S abs_a1 = a1 < zero ? -a1 : a1;
     return abs_a0 < one && abs_a1 < one + a0;
+}
+
+// Jury test for z^3 + c2 z^2 + c1 z + c0: all roots strictly inside the unit circle.
+template <typename R>
+constexpr bool schur_stable_cubic(R c2, R c1, R c0)
+{
+    const R one = R(1);
+    const R abs_c0 = c0 < R(0) ? -c0 : c0;
+    const R m = c1 - c0 * c2;
+    const R abs_m = m < R(0) ? -m : m;
+    return one + c2 + c1 + c0 > R(0) && one - c2 + c1 - c0 > R(0) && abs_c0 < one &&
+           one - c0 * c0 > abs_m;
+}
+
+// The augmented observer of one axis, A - L C with A = [[1, Ts, 0], [0, a, -bd], [0, 0, 1]],
+// L = [l1, l2, l3]^T, C = [1, 0, 0]: its characteristic polynomial written out.
+template <typename R>
+constexpr bool augmented_observer_stable(R a, R bd, R ts, R l1, R l2, R l3)
+{
+    const R c2 = l1 - R(2) - a;
+    const R c1 = a - (l1 - R(1)) * (a + R(1)) + ts * l2;
+    const R c0 = a * (l1 - R(1)) - ts * l2 - ts * bd * l3;
+    return schur_stable_cubic(c2, c1, c0);
+}
+
+template <typename S>
+constexpr bool enhanced_is_finite(const EnhancedConfig<S>& e)
+{
+    using R = typename EnhancedConfig<S>::R;
+    const R values[] = {e.obs_theta,    e.obs_omega,    e.k_angle,       e.k_rate,
+                        e.k_excursion,  e.k_excursion_rate, e.travel_l_pos, e.travel_l_vel,
+                        e.travel_l_dist, e.hoist_l_pos, e.hoist_l_vel,   e.hoist_l_dist,
+                        e.dist_max};
+    for (const R& v : values) {
+        if (!ScalarTraits<R>::isfinite(v)) return false;
+    }
+    return true;
+}
+
+// The enhanced mode's rules (docs/enhanced_mode.md "Configuration").
+template <typename S>
+constexpr ConfigStatus validate_enhanced(const Config<S>& c)
+{
+    if (c.mode == ControllerMode::kPaper) return ConfigStatus::kOk;
+    if (c.mode != ControllerMode::kEnhanced || c.correction != CorrectionMode::kSmooth) {
+        return ConfigStatus::kEnhancedMode;
+    }
+    const EnhancedConfig<S>& e = c.enhanced;
+    if (!enhanced_is_finite(e)) return ConfigStatus::kNonFinite;
+    using R = typename EnhancedConfig<S>::R;
+    const R ts = static_cast<R>(num::to_real(c.ts));
+    if (!(e.dist_max > R(0)) ||
+        !augmented_observer_stable<R>(static_cast<R>(num::to_real(c.travel.a)),
+                                      static_cast<R>(num::to_real(c.travel.bd)), ts,
+                                      e.travel_l_pos, e.travel_l_vel, e.travel_l_dist) ||
+        !augmented_observer_stable<R>(static_cast<R>(num::to_real(c.hoist.a)),
+                                      static_cast<R>(num::to_real(c.hoist.bd)), ts,
+                                      e.hoist_l_pos, e.hoist_l_vel, e.hoist_l_dist)) {
+        return ConfigStatus::kEnhancedGains;
+    }
+    return ConfigStatus::kOk;
 }
 
 template <typename S>
@@ -280,6 +352,8 @@ constexpr ConfigStatus validate_uniform(const Config<S>& c)
         !(c.correction == CorrectionMode::kSmooth && c.n_correction >= 8U)) {
         return ConfigStatus::kCorrectionMode;
     }
+    const ConfigStatus enhanced = detail::validate_enhanced(c);
+    if (enhanced != ConfigStatus::kOk) return enhanced;
 
     const ConfigStatus travel = detail::validate_axis(c.travel, c.ts, ConfigStatus::kTravelModelA);
     if (travel != ConfigStatus::kOk) return travel;
@@ -312,6 +386,19 @@ constexpr const char* nonfinite_message(const Config<S>& c)
     CRANE_SERVO_FINITE(swing_limit)
     CRANE_SERVO_FINITE_AXIS(travel)
     CRANE_SERVO_FINITE_AXIS(hoist)
+    if (c.mode != ControllerMode::kPaper) {
+        using R = typename EnhancedConfig<S>::R;
+#define CRANE_SERVO_FINITE_E(field) \
+    if (!ScalarTraits<R>::isfinite(c.enhanced.field)) return "enhanced." #field " must be finite";
+        CRANE_SERVO_FINITE_E(obs_theta) CRANE_SERVO_FINITE_E(obs_omega)
+        CRANE_SERVO_FINITE_E(k_angle) CRANE_SERVO_FINITE_E(k_rate)
+        CRANE_SERVO_FINITE_E(k_excursion) CRANE_SERVO_FINITE_E(k_excursion_rate)
+        CRANE_SERVO_FINITE_E(travel_l_pos) CRANE_SERVO_FINITE_E(travel_l_vel)
+        CRANE_SERVO_FINITE_E(travel_l_dist) CRANE_SERVO_FINITE_E(hoist_l_pos)
+        CRANE_SERVO_FINITE_E(hoist_l_vel) CRANE_SERVO_FINITE_E(hoist_l_dist)
+        CRANE_SERVO_FINITE_E(dist_max)
+#undef CRANE_SERVO_FINITE_E
+    }
 #undef CRANE_SERVO_FINITE_AXIS
 #undef CRANE_SERVO_FINITE
     return message(ConfigStatus::kNonFinite);
@@ -376,6 +463,19 @@ constexpr const char* convert_config(const Config<From>& in, Config<To>& out)
     out.n_correction = in.n_correction;
     out.enforce_passivity = in.enforce_passivity;
     out.correction = in.correction;
+    out.mode = in.mode;
+    {
+        using R = typename EnhancedConfig<To>::R;
+        const EnhancedConfig<From>& e = in.enhanced;
+        EnhancedConfig<To>& o = out.enhanced;
+        o = {static_cast<R>(e.obs_theta),     static_cast<R>(e.obs_omega),
+             static_cast<R>(e.k_angle),       static_cast<R>(e.k_rate),
+             static_cast<R>(e.k_excursion),   static_cast<R>(e.k_excursion_rate),
+             static_cast<R>(e.travel_l_pos),  static_cast<R>(e.travel_l_vel),
+             static_cast<R>(e.travel_l_dist), static_cast<R>(e.hoist_l_pos),
+             static_cast<R>(e.hoist_l_vel),   static_cast<R>(e.hoist_l_dist),
+             static_cast<R>(e.dist_max)};
+    }
     return bad;
 }
 
@@ -499,6 +599,8 @@ template <typename S>
 constexpr ConfigStatus validate(const Config<S>& c)
 {
     if constexpr (Numerics<S>::kPerQuantity) {
+        // The enhanced mode has no fixed-point formats (docs/enhanced_mode.md).
+        if (c.mode != ControllerMode::kPaper) return ConfigStatus::kEnhancedMode;
         const ConfigStatus status = detail::validate_uniform(to_real_config(c));
         if (status != ConfigStatus::kOk) return status;
         return derived_format_violation(c) == nullptr ? ConfigStatus::kOk

@@ -78,6 +78,46 @@ typedef enum cs_correction {
                                  * needs n_correction >= 8 (docs/algorithm.md "A move") */
 } cs_correction;
 
+/* Which servo law runs (cs_config_*.mode; docs/enhanced_mode.md). */
+typedef enum cs_mode {
+    CS_MODE_PAPER = 0,          /* the paper's law (the zero-initialised value) */
+    CS_MODE_ENHANCED = 1        /* swing observer + regulator through t_p, disturbance states;
+                                 * needs correction = CS_CORRECTION_SMOOTH; not in _q */
+} cs_mode;
+
+/* Gains of the enhanced mode (all 0 and unused in the paper's mode). */
+typedef struct cs_enhanced_d {
+    double obs_theta;           /* swing observer gain, angle row */
+    double obs_omega;           /* swing observer gain, rate row [1/s] */
+    double k_angle;             /* swing regulator [m/s^2 per rad] */
+    double k_rate;              /* [m/s] */
+    double k_excursion;         /* pull of the reference back to the plan [1/s^2] */
+    double k_excursion_rate;    /* [1/s] */
+    double travel_l_pos;        /* augmented travel observer rows: position, velocity, */
+    double travel_l_vel;
+    double travel_l_dist;       /* disturbance */
+    double hoist_l_pos;         /* the same for the hoist */
+    double hoist_l_vel;
+    double hoist_l_dist;
+    double dist_max;            /* bound on each disturbance estimate (> 0) */
+} cs_enhanced_d;
+
+typedef struct cs_enhanced_f {
+    float obs_theta;
+    float obs_omega;
+    float k_angle;
+    float k_rate;
+    float k_excursion;
+    float k_excursion_rate;
+    float travel_l_pos;
+    float travel_l_vel;
+    float travel_l_dist;
+    float hoist_l_pos;
+    float hoist_l_vel;
+    float hoist_l_dist;
+    float dist_max;
+} cs_enhanced_f;
+
 typedef enum cs_phase {
     CS_PHASE_IDLE = 0,          /* holding the last reference */
     CS_PHASE_MOTION = 1,        /* t < t_f */
@@ -115,6 +155,8 @@ typedef struct cs_config_d {
     cs_axis_config_d travel;
     cs_axis_config_d hoist;
     int32_t correction;         /* cs_correction (0, the zero-initialised value: the paper's) */
+    int32_t mode;               /* cs_mode (0: the paper's) */
+    cs_enhanced_d enhanced;     /* gains of CS_MODE_ENHANCED */
 } cs_config_d;
 
 /* Every signal of the last step: states as they were when the step began (x_rm after that
@@ -170,6 +212,8 @@ typedef struct cs_config_f {
     cs_axis_config_f travel;
     cs_axis_config_f hoist;
     int32_t correction;
+    int32_t mode;
+    cs_enhanced_f enhanced;
 } cs_config_f;
 
 typedef struct cs_signals_f {
@@ -300,6 +344,21 @@ CS_API cs_status cs_step_with_reference_q(cs_controller_q* ctl, const cs_referen
  * thread-safe; sticky at UINT32_MAX). 0 after a run means no intermediate saturated. */
 CS_API uint32_t cs_fixed_saturations(void);
 CS_API void cs_fixed_saturations_reset(void);
+
+/* Batch step (src/crane_servo_c_batch.cpp): one cs_step_* per element over caller-owned
+ * arrays, for N independent controllers stepped together (Monte Carlo sweeps). ctl[n] are
+ * the handles, y is n x 3 (x, l, theta) row-major, u is n x 2 (written: element i's voltages,
+ * {0, 0} unless its step returned CS_OK). status (may be NULL) gets each element's cs_status;
+ * a NULL ctl[i] is CS_ERR_NULL for that element only. Every element is stepped whatever the
+ * others return. Result: CS_OK if all were CS_OK, else the status of the first element that
+ * was not, whose index goes to *first (may be NULL; n when all were CS_OK). CS_ERR_NULL and
+ * *first = 0 if ctl, y or u is NULL (nothing stepped). Same results as n cs_step_* calls. */
+CS_API cs_status cs_step_batch_d(cs_controller_d* const* ctl, const double* y, size_t n,
+                                 double* u, int32_t* status, size_t* first);
+CS_API cs_status cs_step_batch_f(cs_controller_f* const* ctl, const float* y, size_t n,
+                                 float* u, int32_t* status, size_t* first);
+CS_API cs_status cs_step_batch_q(cs_controller_q* const* ctl, const double* y, size_t n,
+                                 double* u, int32_t* status, size_t* first);
 /* cffi:end */
 
 #ifdef __cplusplus

@@ -12,6 +12,7 @@
 #include "crane_servo/axes.hpp"
 #include "crane_servo/config.hpp"
 #include "crane_servo/disturbance.hpp"
+#include "crane_servo/enhanced.hpp"
 #include "crane_servo/feedforward.hpp"
 #include "crane_servo/lspb_reference.hpp"
 #include "crane_servo/move_sequencer.hpp"
@@ -65,10 +66,28 @@ public:
         const auto a = pair(x.a, l.a);
         const auto b = pair(x.b, l.b);
         const auto bd = pair(x.bd, l.bd);
-        reference_.configure(config.ts, config.correction,
+        // The enhanced mode plans its own travel reference (ShapedPlan): the paper's source
+        // then only integrates the reference model and sequences the move.
+        enhanced_ = config.mode == ControllerMode::kEnhanced;
+        reference_.configure(config.ts, enhanced_ ? CorrectionMode::kPaper : config.correction,
                              static_cast<const SmoothConstants<S>&>(d));
-        observer_.configure({a, b, bd, pair(x.l_pos, l.l_pos), pair(x.l_vel, l.l_vel)},
-                            config.ts);
+        if (enhanced_) {
+            if constexpr (kIeee) {
+                const EnhancedConfig<S>& e = config.enhanced;
+                observer_.configure({a, b, bd, pair(e.travel_l_pos, e.hoist_l_pos),
+                                     pair(e.travel_l_vel, e.hoist_l_vel)},
+                                    config.ts);
+                enhanced_config_ = e;
+                swing_observer_.configure(e.obs_theta, e.obs_omega, config.gravity, config.ts);
+                plan_.configure(config.ts, config.n_final, config.n_correction, config.rope_max,
+                                config.gravity);
+                gravity_ = config.gravity;
+                inv_gravity_ = R(1) / config.gravity;
+            }
+        } else {
+            observer_.configure({a, b, bd, pair(x.l_pos, l.l_pos), pair(x.l_vel, l.l_vel)},
+                                config.ts);
+        }
         disturbance_.configure({pair(x.c, l.c), pair(x.alpha1, l.alpha1),
                                 pair(x.alpha2, l.alpha2), config.mass, config.gravity},
                                pair(d.cm[kTravel], d.cm[kHoist]));
@@ -107,6 +126,11 @@ public:
         reference_.reset(position);
         observer_.reset(position);
         swing_.reset();
+        if constexpr (kIeee) {
+            swing_observer_.reset();
+            d_hat_ = Axes<Force>::Zero();
+            plan_.follow(x0, num::zero<Velocity>());
+        }
         latched_faults_ = 0U;
         signals_ = Signals<S>{};
         is_reset_ = true;
@@ -118,7 +142,16 @@ public:
     {
         const Status ready = readiness();
         if (ready != Status::kOk) return ready;
-        return reference_.start(Axes<Position>(x_target, l_target), zone);
+        const Status started = reference_.start(Axes<Position>(x_target, l_target), zone);
+        if constexpr (kIeee) {
+            if (started == Status::kOk && enhanced_) {
+                const AxesState<S>& r = reference_.state();
+                plan_.start(reference_.sequencer().travel_profile(), r.position(kTravel),
+                            r.velocity(kTravel), r.position(kHoist), gravity_,
+                            reference_.sequencer().travel_target());
+            }
+        }
+        return started;
     }
 
     // One control step tracking the paper's reference source (LSPB + t_p). Writes the applied
@@ -198,6 +231,9 @@ private:
     template <typename Source>
     Status run(Source& source, Position y_x, Position y_l, Angle y_theta, Axes<Voltage>& u)
     {
+        if constexpr (kIeee) {
+            if (enhanced_) return run_enhanced(source, y_x, y_l, y_theta, u);
+        }
         num::take_saturation<Voltage>();  // fixed point: this step reports its own clamps
 
         // Step 0: a bad measurement, or an earlier one, commands 0 V and changes no state.
@@ -263,6 +299,129 @@ private:
         // Fixed point: a value clamped to its format anywhere in this step (docs/algorithm.md
         // "Fixed-point saturation"): the step stands, flagged.
         if (num::take_saturation<Voltage>()) signals_.flags |= flag::kFixedSaturated;
+        u = u_applied;
+        return Status::kOk;
+    }
+
+    // The enhanced servo law (docs/enhanced_mode.md "One step"), IEEE scalars. The paper's
+    // source gives the reference model and the move's phase; the travel acceleration comes
+    // from the shaped plan, which the swing regulator returns the reference to.
+    template <typename Source>
+    Status run_enhanced(Source& source, Position y_x, Position y_l, Angle y_theta,
+                        Axes<Voltage>& u)
+    {
+        constexpr bool kPlan = std::is_same<Source, LspbReference<S>>::value;
+        const Measurement y = N::measurement(y_x, y_l, y_theta);
+        const std::uint32_t faults =
+            latched_faults_ != 0U ? (latched_faults_ | fault::kLatched) : check(y);
+        if (faults != 0U) return fail(faults, y, source.held());
+
+        // Step 1: the reference sample; the plan's travel acceleration, shaped with the
+        // pendulum period of the measured rope.
+        ReferenceSample<S> r;
+        const bool moving = reference_.active();
+        if constexpr (kPlan) {
+            r = reference_.held();
+            if (moving) {
+                r.acceleration(kHoist) = reference_.sequencer().hoist_profile().acceleration(r.sample);
+                r.acceleration(kTravel) = plan_.acceleration(r.sample, y_l, gravity_);
+                // the swing terms rest in the last quarter of t_p (docs)
+                r.swing_damping = r.sample < plan_.damping_end();
+            }
+        } else {
+            r = source.sample();
+        }
+        const AxesState<S>& reference = r.state;
+        std::uint32_t flags = state_flags(r.phase);
+
+        // Steps 2-3: swing observer; the swing regulator on the swing about the plan's
+        // quasi-static angle and on the reference's excursion from the plan.
+        swing_observer_.update(y_theta, y_l, reference.velocity(kHoist));
+        const AngleRate omega = swing_observer_.omega();
+        const Angle theta = swing_observer_.theta();
+        const EnhancedConfig<S>& e = enhanced_config_;
+        const Axes<Acceleration>& a_r = r.acceleration;
+        Axes<Acceleration> u_c = a_r;
+        const bool planned = kPlan && moving;
+        if (planned) {
+            const Position dx = reference.position(kTravel) - plan_.position();
+            const Velocity dv = reference.velocity(kTravel) - plan_.velocity();
+            u_c(kTravel) = a_r(kTravel) - e.k_excursion * dx - e.k_excursion_rate * dv;
+        }
+        if (r.swing_damping) {
+            const Angle swing = theta + a_r(kTravel) * inv_gravity_;
+            u_c(kTravel) += e.k_angle * swing + e.k_rate * omega;
+            flags |= flag::kSwingDamping;
+        }
+
+        // Step 4: computed disturbance from the estimate (travel friction signed by the plan,
+        // which the regulator does not move), plus the estimated constant disturbances.
+        Trig sin_theta;
+        Trig cos_theta;
+        enhanced::sincos(theta, sin_theta, cos_theta);
+        Axes<Velocity> v_ref;
+        v_ref(kHoist) = reference.velocity(kHoist) + ts_ * u_c(kHoist);
+        v_ref(kTravel) = planned ? plan_.velocity() + ts_ * a_r(kTravel)
+                                 : reference.velocity(kTravel) + ts_ * u_c(kTravel);
+        const Axes<Force> fd = disturbance_.update(u_c, {y_l, sin_theta, cos_theta, omega}, v_ref);
+        const Axes<Force> fd_total = fd + d_hat_;
+
+        // Steps 5-7: feedforward, feedback, saturation.
+        const Axes<Voltage> u_ff = feedforward_.update(reference.velocity, u_c, fd_total);
+        const Axes<Voltage> u_fb = feedback_.update(reference, observer_.state());
+        const Axes<Voltage> u_raw = u_fb + u_ff;
+        if (!num::isfinite(u_raw(kTravel)) || !num::isfinite(u_raw(kHoist))) {
+            return fail(fault::kNonFinite, y, source.held());
+        }
+        const Axes<Voltage> u_applied = saturate(u_raw, flags);
+
+        Signals<S>& s = signals_;
+        s.sample = r.sample;
+        s.phase = r.phase;
+        s.faults = 0U;
+        s.flags = flags;
+        s.y = y;
+        s.dtheta = omega;
+        s.reference = reference;
+        s.estimate = observer_.state();
+        s.a_r = a_r;
+        s.u_c = u_c;
+        s.fd_hat = fd_total;
+        s.u_ff = u_ff;
+        s.u_fb = u_fb;
+        s.u_raw = u_raw;
+        s.u = u_applied;
+
+        // Step 8: the augmented observers, fed the applied voltage.
+        const Axes<Position> y_pos(y_x, y_l);
+        const Axes<Position> innovation = y_pos - observer_.state().position;
+        observer_.update(y_pos, u_applied, fd_total);
+        const Force bound = e.dist_max;
+        const Force d_x = d_hat_(kTravel) + e.travel_l_dist * innovation(kTravel);
+        const Force d_l = d_hat_(kHoist) + e.hoist_l_dist * innovation(kHoist);
+        d_hat_(kTravel) = d_x > bound ? bound : (d_x < -bound ? -bound : d_x);
+        d_hat_(kHoist) = d_l > bound ? bound : (d_l < -bound ? -bound : d_l);
+
+        // Steps 9-10: reference (the move's last step lands the travel on the target, as the
+        // smooth correction does), plan, swing memory.
+        const bool last = planned && r.sample == plan_.last_sample();
+        if (last) {
+            ReferenceSample<S> used = r;
+            used.state.position(kTravel) = reference_.sequencer().travel_target();
+            used.state.velocity(kTravel) = num::zero<Velocity>();
+            Axes<Acceleration> u_used = u_c;
+            u_used(kTravel) = num::zero<Acceleration>();
+            source.advance(used, u_used);
+        } else {
+            source.advance(r, u_c);
+        }
+        if (planned && !last) {
+            plan_.advance(r.sample, a_r(kTravel));
+        } else {
+            plan_.follow(reference_.state().position(kTravel),
+                         reference_.state().velocity(kTravel));
+        }
+        swing_observer_.set_command(u_c(kTravel));
         u = u_applied;
         return Status::kOk;
     }
@@ -341,8 +500,23 @@ private:
         return u;
     }
 
+    static constexpr bool kIeee = !num::fixed_v<typename N::Position>;
+    using R = typename N::Real;
+    // The enhanced mode's state: IEEE scalars only (fixed point refuses the mode), so a
+    // fixed-point controller carries none of it.
+    struct Nothing {};
+    template <typename T>
+    using IeeeOnly = std::conditional_t<kIeee, T, Nothing>;
+
     LspbReference<S> reference_{};
     Observer<S> observer_{};
+    IeeeOnly<EnhancedConfig<S>> enhanced_config_{};
+    IeeeOnly<SwingObserver<R>> swing_observer_{};
+    IeeeOnly<ShapedPlan<R>> plan_{};
+    IeeeOnly<Axes<Force>> d_hat_{};
+    IeeeOnly<R> gravity_{};
+    IeeeOnly<R> inv_gravity_{};
+    bool enhanced_{false};
     ComputedDisturbance<S> disturbance_{};
     Feedforward<S> feedforward_{};
     StateFeedback<S> feedback_{};

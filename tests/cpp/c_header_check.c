@@ -1,5 +1,6 @@
-/* Compiled as C99 with -Wall -Wextra -Wpedantic -Werror: crane_servo.h must stay plain C. */
+/* Compiled as C99 with -Wall -Wextra -Wpedantic -Werror: the C headers must stay plain C. */
 #include "crane_servo/crane_servo.h"
+#include "crane_servo/crane_servo_baselines.h"
 
 size_t crane_servo_c_header_check(void);
 

@@ -350,3 +350,18 @@ TEST(WireBitErrors, Crc32cHasHammingDistanceSixAtTheLongestFrame) {
     }
     EXPECT_EQ(triples, kBits * (kBits - 1) * (kBits - 2) / 6);
 }
+
+TEST(WireConfigHash, TheEnhancedModeAndItsGainsAreHashedThePapersModeAsBefore) {
+    cs_config_d paper{};
+    paper.ts = 0.01;
+    const std::uint64_t h_paper = crane_servo::wire::config_hash(paper);
+    cs_config_d stray = paper;  // enhanced gains are unused, so unhashed, in the paper's mode
+    stray.enhanced.k_angle = 1.0;
+    EXPECT_EQ(crane_servo::wire::config_hash(stray), h_paper);
+    cs_config_d enhanced = paper;
+    enhanced.mode = CS_MODE_ENHANCED;
+    const std::uint64_t h_enhanced = crane_servo::wire::config_hash(enhanced);
+    EXPECT_NE(h_enhanced, h_paper);
+    enhanced.enhanced.dist_max = 1.0;
+    EXPECT_NE(crane_servo::wire::config_hash(enhanced), h_enhanced);
+}

@@ -160,10 +160,17 @@ void to_io(const cs_config_d& d, cs_config_f& out, float)
                                 f(a.l_pos), f(a.l_vel),  f(a.c),      f(a.alpha1),
                                 f(a.alpha2), f(a.u_max), f(a.accel_max), f(a.speed_max)};
     };
+    const auto enhanced = [&f](const cs_enhanced_d& e) {
+        return cs_enhanced_f{f(e.obs_theta),    f(e.obs_omega),    f(e.k_angle),
+                             f(e.k_rate),       f(e.k_excursion),  f(e.k_excursion_rate),
+                             f(e.travel_l_pos), f(e.travel_l_vel), f(e.travel_l_dist),
+                             f(e.hoist_l_pos),  f(e.hoist_l_vel),  f(e.hoist_l_dist),
+                             f(e.dist_max)};
+    };
     out = cs_config_f{f(d.ts),       f(d.mass),     f(d.gravity),   f(d.k_theta),
                       f(d.rope_min), f(d.rope_max), f(d.swing_limit), d.n_final,
                       d.n_correction, d.enforce_passivity, axis(d.travel), axis(d.hoist),
-                      d.correction};
+                      d.correction, d.mode, enhanced(d.enhanced)};
 }
 
 // Perturbs one field of the configuration (its floating fields as an array of Io).
@@ -172,25 +179,31 @@ void mutate(Config& c, Input& in)
 {
     constexpr std::size_t kFloats = 7U;
     constexpr std::size_t kAxis = 13U;
-    const std::uint8_t field = in.byte() % (kFloats + 2U * kAxis + 4U);
+    constexpr std::size_t kEnhanced = 13U;
+    constexpr std::size_t kFloating = kFloats + 2U * kAxis + kEnhanced;
+    const std::uint8_t field = in.byte() % (kFloating + 5U);
     Io* head = &c.ts;
     Io* travel = &c.travel.a;
     Io* hoist = &c.hoist.a;
+    Io* enhanced = &c.enhanced.obs_theta;
     if (field < kFloats) {
         head[field] = in.value<Io>();
     } else if (field < kFloats + kAxis) {
         travel[field - kFloats] = in.value<Io>();
     } else if (field < kFloats + 2U * kAxis) {
         hoist[field - kFloats - kAxis] = in.value<Io>();
+    } else if (field < kFloating) {
+        enhanced[field - kFloats - 2U * kAxis] = in.value<Io>();
     } else {
         // Sample counts up to 2^17: init is O(n_correction) with the smooth correction (a
         // sum over the samples), so larger ones would only slow the fuzzer; the limits of
         // 2^31 are checked in tests/cpp/test_config.cpp.
         const std::uint32_t v = in.raw<std::uint32_t>() >> (15U + in.byte() % 17U);
-        switch (field - kFloats - 2U * kAxis) {
+        switch (field - kFloating) {
         case 0U: c.n_final = v; break;
         case 1U: c.n_correction = v; break;
         case 2U: c.enforce_passivity = static_cast<std::int32_t>(v % 3U); break;
+        case 3U: c.mode = static_cast<std::int32_t>(v % 3U); break;
         default: c.correction = static_cast<std::int32_t>(v % 3U); break;
         }
     }

@@ -6,7 +6,7 @@ import dataclasses
 
 import pytest
 
-from crane_servo.experiments.acceptance import PAPER_CRITERIA, check_trips, passed
+from crane_servo.experiments.acceptance import PAPER_CRITERIA, check_trips, criteria_for, passed
 from crane_servo.experiments.metrics import TripMetrics
 
 _GOOD = TripMetrics(trip=1, max_swing_deg=0.25, residual_swing_deg=0.13, final_error_x_mm=0.01,
@@ -44,3 +44,22 @@ def test_each_rule_fails_just_past_its_limit_and_names_the_worst_trip(criterion)
 def test_no_trips_is_an_error():
     with pytest.raises(ValueError):
         check_trips([])
+
+
+def test_an_initial_swing_may_only_shrink_on_the_first_trip():
+    start = dataclasses.replace(_GOOD, trip=1, max_swing_deg=2.0)  # the 2 deg it started with
+    later = dataclasses.replace(_GOOD, trip=2, max_swing_deg=0.3)
+    swing = {r.criterion.name: r for r in check_trips([start, later], initial_swing_deg=2.0)}
+    assert swing["swing"].ok
+    grown = dataclasses.replace(start, max_swing_deg=2.1)
+    assert not {r.criterion.name: r for r in
+                check_trips([grown, later], initial_swing_deg=2.0)}["swing"].ok
+    # the allowance is the first trip's only: later trips keep the 0.5 deg
+    late = dataclasses.replace(later, max_swing_deg=0.6)
+    result = {r.criterion.name: r for r in check_trips([start, late], initial_swing_deg=2.0)}
+    assert not result["swing"].ok and result["swing"].worst_trip == 2
+
+
+def test_without_swing_control_the_swing_rule_is_not_checked():
+    assert "swing" not in {c.name for c in criteria_for(False)}
+    assert {c.name for c in criteria_for(True)} == {c.name for c in PAPER_CRITERIA}

@@ -147,11 +147,12 @@ def test_default_config_is_what_the_firmware_is_built_with():
     top, travel, hoist = re.split(r"^\s*\{$", block[:block.index("};")], flags=re.M)[:3]
     config = pil.default_config()
     expected = {k: float(v) for k, v in config.to_dict().items()
-                if not isinstance(v, dict) and k != "correction"}
+                if not isinstance(v, dict) and k not in ("correction", "mode")}
     assert _header_fields(top) == expected
     assert _header_fields(travel.split("/* travel */")[0]) == config.travel.__dict__
-    hoist_fields = _header_fields(hoist)  # the last field, correction, follows the hoist block
+    hoist_fields = _header_fields(hoist)  # correction and mode follow the hoist block
     assert hoist_fields.pop("correction") == float(config.correction)
+    assert hoist_fields.pop("mode") == float(config.mode)
     assert hoist_fields == config.hoist.__dict__
 
 

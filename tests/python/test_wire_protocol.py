@@ -160,6 +160,21 @@ def test_config_hash_equal_on_both_sides(wire_tool: Path) -> None:
     assert config_hash(config.replace(k_theta=config.k_theta * (1 + 2**-52))) != config_hash(config)
 
 
+def test_the_enhanced_mode_and_its_gains_are_hashed_the_papers_mode_as_before() -> None:
+    """A board built for the paper's law must not pass for one built for the enhanced mode."""
+    import dataclasses
+
+    from crane_servo.controller.config import ControllerMode
+
+    config = default_config()
+    stray = config.replace(enhanced=dataclasses.replace(config.enhanced, k_angle=1.0))
+    assert config_hash(stray) == config_hash(config)  # unused in the paper's mode: unhashed
+    enhanced = config.replace(mode=ControllerMode.ENHANCED)
+    assert config_hash(enhanced) != config_hash(config)
+    more = enhanced.replace(enhanced=dataclasses.replace(enhanced.enhanced, dist_max=1.0))
+    assert config_hash(more) != config_hash(enhanced)
+
+
 def test_crc_is_crc32c() -> None:
     assert crc32c(b"123456789") == 0xE3069283  # CRC-32/ISCSI check value
     assert crc32c(bytes(32)) == 0x8A9136AA  # RFC 3720 B.4

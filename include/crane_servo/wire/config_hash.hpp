@@ -3,7 +3,9 @@
  * FNV-1a 64 over the canonical serialisation of a cs_config_d, every field in its declaration
  * order (crane_servo.h; the axes nested, travel then hoist), a double as its IEEE-754 binary64
  * bit pattern in 8 bytes little-endian, a uint32_t / int32_t as 4 bytes little-endian two's
- * complement: 280 bytes for the layout of protocol version 1. The firmware hashes the double
+ * complement: 280 bytes for the layout of protocol version 1; a configuration in the enhanced
+ * mode (mode != 0) appends mode and its 13 enhanced gains (108 bytes), so the paper's
+ * configurations hash as before. The firmware hashes the double
  * configuration it was built from (crane_servo_gains_d), whatever its scalar; the harness
  * hashes a ControllerConfig the same way (python/crane_servo/links/serial/config_hash.py).
  *
@@ -69,6 +71,17 @@ constexpr std::uint64_t config_hash(const cs_config_d& c) {
     hash_axis(h, c.travel);
     hash_axis(h, c.hoist);
     h.i32(c.correction);
+    if (c.mode != 0) {
+        const cs_enhanced_d& e = c.enhanced;
+        const double v[13] = {e.obs_theta,    e.obs_omega,    e.k_angle,     e.k_rate,
+                              e.k_excursion,  e.k_excursion_rate, e.travel_l_pos,
+                              e.travel_l_vel, e.travel_l_dist, e.hoist_l_pos, e.hoist_l_vel,
+                              e.hoist_l_dist, e.dist_max};
+        h.i32(c.mode);
+        for (double x : v) {
+            h.f64(x);
+        }
+    }
     return h.value();
 }
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from typing import Any, Sequence
 
 from ..errors import ConfigError, CraneServoError
-from ..experiments.acceptance import PAPER_CRITERIA
 
 __all__ = ["register"]
 
@@ -31,7 +31,7 @@ def _check(args: argparse.Namespace, nominal: Any, identified: Any, ident: Any) 
     """Run the check scenario's servo moves on its plant (the scenario's differences applied
     to the *nominal* crane: the machine the logs came from) with the identified and the
     nominal design; print the identification errors and the paper's acceptance checks."""
-    from ..experiments.acceptance import check_trips, passed
+    from ..experiments.acceptance import check_trips, criteria_for, passed
     from ..experiments.closed_loop import make_controller, run_loop
     from ..experiments.paper import Scenario
     from ..files.scenario import load_scenario
@@ -63,8 +63,8 @@ def _check(args: argparse.Namespace, nominal: Any, identified: Any, ident: Any) 
             result = run_loop(plant, make_controller(config, args.backend), trips,
                               ts=config.ts, n_final=config.n_final,
                               n_correction=config.n_correction, reset=(init.x, init.l))
-            criteria = [c for c in PAPER_CRITERIA if c.name != "swing" or config.k_theta > 0]
-            results = check_trips(result.trips, criteria)
+            results = check_trips(result.trips, criteria_for(config.k_theta > 0),
+                                  initial_swing_deg=math.degrees(abs(init.theta)))
             print(f"{label} design, run {spec.name}: "
                   f"{'PASSED' if passed(results) else 'FAILED'}")
             for r in results:

@@ -11,7 +11,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from .progress import Progress
+from .progress import Progress, add_controller_argument
 
 __all__ = ["register", "paper_files"]
 
@@ -37,11 +37,17 @@ def _run(args: argparse.Namespace) -> int:
     scenario = dataclasses.replace(scenario, source="crane_servo/files/paper/scenario.toml")
     gains = crane.design()
     print(gains.summary())
-    print(f"paper experiment: 4 trips with and without swing control "
-          f"(backend {args.backend}, scalar {args.scalar})")
+    if args.controller == "paper":
+        print(f"paper experiment: 4 trips with and without swing control "
+              f"(backend {args.backend}, scalar {args.scalar})")
+    else:  # another controller: one run of the four trips, named after it
+        scenario = dataclasses.replace(scenario, runs=(dataclasses.replace(
+            scenario.runs[0], name=args.controller.replace("-", "_")),))
+        print(f"paper experiment: 4 trips with controller {args.controller} "
+              f"(backend {args.backend}, scalar {args.scalar})")
     with staged_folder(args.out) as stage:  # a failed run leaves the old output, never half
         result = run_files(crane, scenario, args.backend, args.scalar, progress=Progress(),
-                           gains=gains)
+                           gains=gains, controller=args.controller)
         write_results(result, stage, plots=not args.no_plots)
     runs = result.runs
     out = Path(args.out)
@@ -62,4 +68,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("library", "python"), default="library")
     p.add_argument("--scalar", choices=("double", "float", "fixed"), default="double")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    add_controller_argument(p)
     p.set_defaults(func=_run)

@@ -1,11 +1,12 @@
-"""A progress line for long runs on the command line."""
+"""What the run commands share: a progress line for long runs, the ``--controller`` option."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "add_controller_argument"]
 
 
 class Progress:
@@ -28,3 +29,12 @@ class Progress:
         if done >= total:
             sys.stderr.write("\n")
         sys.stderr.flush()
+
+
+def add_controller_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--controller NAME`` (:data:`~crane_servo.controller.registry.CONTROLLERS`)."""
+    from ..controller.registry import CONTROLLERS
+
+    parser.add_argument("--controller", choices=CONTROLLERS, default="paper",
+                        help="the controller: the paper's (default), its enhanced mode, or a "
+                        "baseline (docs/guides/controllers.md)")

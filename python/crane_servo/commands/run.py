@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .progress import Progress
+from .progress import Progress, add_controller_argument
 
 __all__ = ["register"]
 
@@ -27,7 +27,7 @@ def _run(args: argparse.Namespace) -> int:
           f"move(s) (backend {args.backend}, scalar {args.scalar})")
     with staged_folder(args.out) as stage:  # a failed run leaves the old output, never half
         result = run_files(crane, scenario, args.backend, args.scalar, progress=Progress(),
-                           gains=gains)
+                           gains=gains, controller=args.controller)
         write_results(result, stage, plots=not args.no_plots)
     if any(run.trips for run in result.runs.values()):
         print(metrics_table({n: r for n, r in result.runs.items() if r.trips}))
@@ -48,4 +48,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("library", "python"), default="library")
     p.add_argument("--scalar", choices=("double", "float", "fixed"), default="double")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    add_controller_argument(p)
     p.set_defaults(func=_run)

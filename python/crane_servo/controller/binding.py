@@ -301,3 +301,5 @@ def _fill_config(c_config: Any, config: ControllerConfig) -> None:
         c_axis = getattr(c_config, axis_name)
         for name, value in axis.__dict__.items():
             put(c_axis, name, value, f"{axis_name}.{name}")
+    for name, value in config.enhanced.__dict__.items():
+        put(c_config.enhanced, name, value, f"enhanced.{name}")

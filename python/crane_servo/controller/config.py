@@ -19,8 +19,8 @@ import numpy as np
 from ..errors import ConfigError
 from ..validation import flag, integer, real
 
-__all__ = ["AxisConfig", "ControllerConfig", "CorrectionMode", "HoistZone", "Phase", "Status",
-           "Fault", "Flag"]
+__all__ = ["AxisConfig", "ControllerConfig", "ControllerMode", "CorrectionMode",
+           "EnhancedConfig", "HoistZone", "Phase", "Status", "Fault", "Flag"]
 
 
 class Status(enum.IntEnum):
@@ -83,6 +83,18 @@ class CorrectionMode(enum.IntEnum):
     SMOOTH = 1
 
 
+class ControllerMode(enum.IntEnum):
+    """Which servo law runs (``cs_mode``).
+
+    ``PAPER`` is the paper's law, bit for bit. ``ENHANCED`` (opt-in, docs/enhanced_mode.md)
+    adds a swing observer and swing regulator that stays on through t_p, and a constant
+    disturbance state in each axis observer (offset-free under an unknown load).
+    """
+
+    PAPER = 0
+    ENHANCED = 1
+
+
 class Phase(enum.IntEnum):
     """Phase of the controller in a step."""
 
@@ -135,6 +147,49 @@ class AxisConfig:
 
 
 @dataclass(frozen=True)
+class EnhancedConfig:
+    """Gains of the enhanced mode (``cs_enhanced_d``); all zero and unused in the paper's mode.
+
+    Produced by :func:`crane_servo.design.enhanced.enhance`.
+
+    Attributes
+    ----------
+    obs_theta, obs_omega : float
+        Swing observer gains (current-estimator form) on the angle innovation [-, 1/s].
+    k_angle, k_rate : float
+        Swing regulator: travel acceleration per swing angle and rate [m/s^2/rad, m/s].
+    k_excursion, k_excursion_rate : float
+        Swing regulator: pull of the reference back to the planned trajectory
+        [1/s^2, 1/s].
+    travel_l_dist, hoist_l_dist : float
+        Disturbance rows of the augmented axis observers [force units per m].
+    travel_l_pos, travel_l_vel, hoist_l_pos, hoist_l_vel : float
+        Position and velocity rows of the augmented (3-state) axis observers.
+    dist_max : float
+        Bound on each disturbance estimate [force units] (a saturated estimate cannot run
+        away on a stalled axis).
+    """
+
+    obs_theta: float = 0.0
+    obs_omega: float = 0.0
+    k_angle: float = 0.0
+    k_rate: float = 0.0
+    k_excursion: float = 0.0
+    k_excursion_rate: float = 0.0
+    travel_l_pos: float = 0.0
+    travel_l_vel: float = 0.0
+    travel_l_dist: float = 0.0
+    hoist_l_pos: float = 0.0
+    hoist_l_vel: float = 0.0
+    hoist_l_dist: float = 0.0
+    dist_max: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            real(f"EnhancedConfig.{f.name}", getattr(self, f.name))
+
+
+@dataclass(frozen=True)
 class ControllerConfig:
     """Whole-controller configuration, field for field the C struct ``cs_config_d``.
 
@@ -159,6 +214,10 @@ class ControllerConfig:
         The two axes.
     correction : CorrectionMode
         The t_p correction (default ``SMOOTH``; the paper's experiment selects ``PAPER``).
+    mode : ControllerMode
+        The servo law (default ``PAPER``; ``ENHANCED`` needs ``correction = SMOOTH``).
+    enhanced : EnhancedConfig
+        Gains of the enhanced mode (unused in the paper's).
     """
 
     ts: float
@@ -174,6 +233,8 @@ class ControllerConfig:
     travel: AxisConfig
     hoist: AxisConfig = field()
     correction: CorrectionMode = CorrectionMode.SMOOTH
+    mode: ControllerMode = ControllerMode.PAPER
+    enhanced: EnhancedConfig = field(default_factory=EnhancedConfig)
 
     def __post_init__(self) -> None:
         # Types only (see AxisConfig): a number, an integer sample count, a flag, an axis.
@@ -192,6 +253,14 @@ class ControllerConfig:
                     CorrectionMode.PAPER, CorrectionMode.SMOOTH):
             raise ConfigError(f"correction must be CorrectionMode.PAPER or SMOOTH, got "
                               f"{self.correction!r:.60}")
+        if isinstance(self.mode, (bool, np.bool_)) or not isinstance(
+                self.mode, (int, np.integer)) or self.mode not in (
+                    ControllerMode.PAPER, ControllerMode.ENHANCED):
+            raise ConfigError(f"mode must be ControllerMode.PAPER or ENHANCED, got "
+                              f"{self.mode!r:.60}")
+        if not isinstance(self.enhanced, EnhancedConfig):
+            raise ConfigError(f"enhanced must be an EnhancedConfig, got "
+                              f"{type(self.enhanced).__name__}")
 
     def axes(self) -> tuple[AxisConfig, AxisConfig]:
         """Return ``(travel, hoist)``."""
@@ -231,7 +300,21 @@ class ControllerConfig:
         if isinstance(correction, int) and not isinstance(correction, bool) and \
                 correction in (CorrectionMode.PAPER, CorrectionMode.SMOOTH):
             correction = CorrectionMode(correction)
-        return cls(correction=correction, **axes, **kwargs)  # type: ignore[arg-type]
+        mode = kwargs.pop("mode", ControllerMode.PAPER)
+        if isinstance(mode, int) and not isinstance(mode, bool) and \
+                mode in (ControllerMode.PAPER, ControllerMode.ENHANCED):
+            mode = ControllerMode(mode)
+        enhanced = kwargs.pop("enhanced", {})
+        if not isinstance(enhanced, Mapping):
+            raise ConfigError(f"enhanced must be a mapping, got {type(enhanced).__name__}")
+        unknown = sorted(f"enhanced.{k}" for k in enhanced
+                         if k not in EnhancedConfig.__dataclass_fields__)
+        if unknown:
+            raise ConfigError(f"unknown configuration field(s): {', '.join(unknown)}")
+        gains = EnhancedConfig(**{k: real(f"enhanced.{k}", v) for k, v in enhanced.items()})
+        fields: dict[str, Any] = {**kwargs, **axes, "correction": correction, "mode": mode,
+                                  "enhanced": gains}
+        return cls(**fields)
 
     def to_json(self) -> str:
         """Return the configuration as a JSON text.
@@ -262,6 +345,7 @@ class ControllerConfig:
         values = [v for k, v in self.to_dict().items() if not isinstance(v, dict)]
         for axis in self.axes():
             values.extend(dataclasses.asdict(axis).values())
+        values.extend(dataclasses.asdict(self.enhanced).values())
         return all(math.isfinite(float(v)) for v in values)
 
 
@@ -282,7 +366,7 @@ def _first_nonfinite(config: ControllerConfig) -> str:
     """Return the name of the first non-finite number of a configuration (or ``"a value"``)."""
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
-        if isinstance(value, AxisConfig):
+        if isinstance(value, (AxisConfig, EnhancedConfig)):
             for g in dataclasses.fields(value):
                 if not math.isfinite(float(getattr(value, g.name))):
                     return f"{f.name}.{g.name}"

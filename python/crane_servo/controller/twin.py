@@ -31,12 +31,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import (TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, CorrectionMode, Fault, Flag,
-                     HoistZone, Phase, Status)
+from .config import (TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, ControllerMode,
+                     CorrectionMode, Fault, Flag, HoistZone, Phase, Status)
 from ..errors import ConfigError, CraneServoError
 from ..validation import PLAIN_FLOATS, flag, real
 
 __all__ = [
+    "Cubic",
     "LspbPlan",
     "plan_lspb",
     "ceil_tol",
@@ -264,6 +265,12 @@ def validate_config(config: ControllerConfig) -> None:
     if correction == CorrectionMode.SMOOTH and config.n_correction < 8:
         raise ConfigError(f"the smooth correction needs n_correction >= 8, got "
                           f"{config.n_correction}")
+    try:
+        mode = ControllerMode(config.mode)
+    except ValueError as exc:
+        raise ConfigError(f"mode must be paper or enhanced, got {config.mode!r}") from exc
+    if mode == ControllerMode.ENHANCED:
+        _validate_enhanced(config, finite)
     if config.enforce_passivity not in (0, 1) or not isinstance(
             config.enforce_passivity, (bool, int, np.integer)):
         raise ConfigError(f"enforce_passivity must be 0/1, got {config.enforce_passivity!r}")
@@ -298,6 +305,26 @@ def validate_config(config: ControllerConfig) -> None:
         raise ConfigError(
             f"passivity (theorem iv): k_theta must be >= 1.5 * hoist.speed_max = "
             f"{1.5 * config.hoist.speed_max:.6g}, got {shared['k_theta']}")
+
+
+def _validate_enhanced(config: ControllerConfig, finite: object) -> None:
+    """The enhanced mode's rules (docs/enhanced_mode.md "Configuration")."""
+    e = config.enhanced
+    for name in e.__dataclass_fields__:
+        finite(f"enhanced.{name}", getattr(e, name))  # type: ignore[operator]
+    if CorrectionMode(config.correction) != CorrectionMode.SMOOTH:
+        raise ConfigError("the enhanced mode needs correction = smooth")
+    if not e.dist_max > 0:
+        raise ConfigError(f"enhanced.dist_max must be > 0, got {e.dist_max}")
+    for axis_name, axis, gains in (
+            ("travel", config.travel, (e.travel_l_pos, e.travel_l_vel, e.travel_l_dist)),
+            ("hoist", config.hoist, (e.hoist_l_pos, e.hoist_l_vel, e.hoist_l_dist))):
+        a3 = np.array([[1.0 - gains[0], config.ts, 0.0], [-gains[1], axis.a, -axis.bd],
+                       [-gains[2], 0.0, 1.0]])
+        radius = float(np.max(np.abs(np.linalg.eigvals(a3))))
+        if not radius < 1:
+            raise ConfigError(f"{axis_name}: the disturbance observer's eigenvalues must lie "
+                              f"strictly inside the unit circle (spectral radius {radius:.6g})")
 
 
 # --------------------------------------------------------------------------------------------
@@ -386,6 +413,52 @@ class SmoothCorrection:
         return self.a0 * f0 + self.a * f1 + self.b * f2
 
 
+class Cubic:
+    """Enhanced mode: the smooth correction's profile planned with closed-form sums, as a cubic.
+
+    ``enhanced::Cubic`` of ``enhanced.hpp``, operation for operation: the sums
+    ``s0 = 1 + (n-1)(2n-1)/(6n)``, ``s1 = (n^2-1)/(6n)``, ``s2 = 0``,
+    ``w0 = (n-1) s0 - (n^2-1)/12``, ``w1 = (n^2-1)(n-2)/(12n)``,
+    ``w2 = (n^2-1)(n^2-4)/(60 n^2)`` of :class:`SmoothCorrection`, and
+    ``a(s) = c0 + c1 s + c2 s^2 + c3 s^3``, ``s = i/n``.
+    """
+
+    __slots__ = ("c0", "c1", "c2", "c3", "inv_n", "n")
+
+    def __init__(self) -> None:
+        self.c0 = self.c1 = self.c2 = self.c3 = self.inv_n = 0.0
+        self.n = 0
+
+    def plan(self, n: int, ts: float, p0: float, v0: float, a0: float, target: float) -> None:
+        """Plan ``n >= 4`` samples from ``(p0, v0)``, acceleration ``a0``, to ``(target, 0)``."""
+        if n < 4:
+            return
+        nn = float(n)
+        m = nn * nn - 1.0
+        s0 = 1.0 + (nn - 1.0) * (2.0 * nn - 1.0) / (6.0 * nn)
+        s1 = m / (6.0 * nn)
+        w0 = (nn - 1.0) * s0 - m / 12.0
+        w1 = m * (nn - 2.0) / (12.0 * nn)
+        w2 = m * (nn * nn - 4.0) / (60.0 * nn * nn)
+        rhs1 = -v0 / ts - a0 * s0
+        rhs2 = (target - p0 - nn * ts * v0) / (ts * ts) - a0 * w0
+        a = rhs1 / s1
+        b = (s1 * rhs2 - rhs1 * w1) / (s1 * w2)
+        self.c0 = a0
+        self.c1 = -2.0 * a0 + a + b
+        self.c2 = a0 - a - 3.0 * b
+        self.c3 = 2.0 * b
+        self.inv_n = 1.0 / nn
+        self.n = n
+
+    def at(self, i: int) -> float:
+        """``a(i)``; 0 from ``i = n`` on."""
+        if i >= self.n:
+            return 0.0
+        x = float(i) * self.inv_n
+        return self.c0 + x * (self.c1 + x * (self.c2 + x * self.c3))
+
+
 class LspbReference:
     """The paper's reference source: the reference model driven by the LSPB of a move.
 
@@ -400,6 +473,11 @@ class LspbReference:
         self._n_final = int(config.n_final)
         self._n_correction = int(config.n_correction)
         self._smooth = CorrectionMode(config.correction) == CorrectionMode.SMOOTH
+        # Enhanced mode: the plan (LSPB, then rest at the target) is kept apart from the
+        # reference model, which the swing regulator moves and pulls back to it.
+        self._enhanced = ControllerMode(config.mode) == ControllerMode.ENHANCED
+        # reach of a split step: twice the half-split of the longest rope (a longer one faults)
+        self._reach = 2 * shaping_half(float(config.rope_max), float(config.gravity), self._ts)
         self._first = SmoothCorrection()
         self._second = SmoothCorrection()
         self.reset(0.0, 0.0)
@@ -409,6 +487,7 @@ class LspbReference:
         self.x_rm, self.v_xrm, self.l_rm, self.v_lrm = float(x0), 0.0, float(l0), 0.0
         self.moving = False
         self.j = 0
+        self.x_plan, self.v_plan = self.x_rm, 0.0
         self._x_target = float(x0)
         self._plan_x = LspbPlan(1, 0, 0.0)
         self._plan_l = LspbPlan(1, 0, 0.0)
@@ -431,6 +510,12 @@ class LspbReference:
         self._x_target = float(x_target)
         self.j = 0
         self.moving = True
+        self.x_plan, self.v_plan = self.x_rm, self.v_xrm
+        self._correction = Cubic()
+        self._catch_up = Cubic()
+        # the start is shaped if the first blend leaves room to catch the lag up
+        h0 = shaping_half(self.l_rm, self._config.gravity, self._ts)
+        self._start_half = h0 if self._enhanced and 4 * h0 <= plan_x.n_blend else 0
 
     def _phase(self) -> Phase:
         if not self.moving:
@@ -452,6 +537,13 @@ class LspbReference:
         a_lr = self._plan_l.acceleration(j - self._hoist_start)
         v_xrm = self.v_xrm
         half = self._n_correction // 2
+        if self._enhanced:
+            # the shaped plan, then its smooth correction; the swing regulator stays on
+            # the swing terms rest in the last quarter of t_p (the swing is below a count;
+            # the excursion's return then injects no encoder noise)
+            damping = j < self._n_final + self._n_correction - self._n_correction // 4
+            return ReferenceSample(self.x_rm, v_xrm, self.l_rm, self.v_lrm,
+                                   self._plan_acceleration(j), a_lr, phase, damping, j)
         if self._smooth:
             if phase == Phase.CORRECTION:
                 i = j - self._n_final
@@ -480,6 +572,9 @@ class LspbReference:
         n_move = self._n_final + self._n_correction
         if was_moving and self.j == n_move:
             self.moving = False
+        if self._enhanced:
+            self._advance_plan(used, was_moving)
+            return
         if not (self._smooth and was_moving):
             return
         half = self._n_correction // 2
@@ -494,6 +589,86 @@ class LspbReference:
             a0 = self._first.acceleration(half)
             self._second = SmoothCorrection()
             self._second.plan(half, ts, self.x_rm, self.v_xrm, a0, self._x_target)
+
+
+    _start_half = 0
+    x_plan = v_plan = 0.0
+
+    #: Enhanced mode: the measured rope length of this step, set by the controller (the
+    #: shaping's half-split is a quarter of its pendulum period).
+    rope: float = 0.0
+    _half = _lead_lag = 0
+    _rope_lo, _rope_hi = 1.0, 0.0  # empty: the first use computes
+
+    def _update_half(self) -> None:
+        """``h`` of the rope and the interval of ropes that round to it (``update_half``)."""
+        g = float(self._config.gravity)
+        h = shaping_half(self.rope, g, self._ts)
+        k = self._ts / _QUARTER_PERIOD
+        lo = (float(h) - 0.5) * k
+        hi = (float(h) + 0.5) * k
+        self._half = h
+        self._lead_lag = (2 * h + 2) // 5
+        self._rope_lo = 0.0 if h == 0 else g * lo * lo
+        self._rope_hi = 1e30 if h >= SHAPING_HALF_MAX else g * hi * hi
+
+    def _plan_acceleration(self, j: int) -> float:
+        """Enhanced mode: the plan's travel acceleration at sample ``j`` of the move.
+
+        Every step of the LSPB acceleration but the first is split in two halves a half
+        pendulum period apart, centred on it (a zero-vibration shaper that neither leads nor
+        lags, so the shaped plan keeps the LSPB's end state): ``(a(j - h) + a(j + h)) / 2``,
+        ``a`` extended before the start by its first value. From ``n_final + n_correction/4``
+        on, the smooth correction of what the shaping left.
+        """
+        start = self._n_final + self._n_correction // 8
+        if j >= start:
+            return self._correction.at(j - start)
+        plan = self._plan_x
+        steps = (plan.n_blend, plan.n_blend + plan.n_cruise, plan.n_total)
+        if any(t - self._reach <= j < t + self._reach for t in steps):
+            if not self._rope_lo <= self.rope < self._rope_hi:
+                self._update_half()
+            h = lag = self._half
+            if j >= (plan.n_blend + plan.n_cruise + plan.n_total + 1) // 2:
+                # second half of the deceleration: the split of the last step leads
+                lag = self._lead_lag
+            a = 0.5 * (plan.acceleration(max(j - lag, 0)) + plan.acceleration(j + 2 * h - lag))
+        else:
+            # no step within reach: both halves are a(j), and (a + a)/2 = a exactly
+            a = plan.acceleration(j)
+        h0 = self._start_half
+        if h0:
+            # the first step: a quarter of it a half period late, the lag caught up before
+            # the end of the blend (the deviation's smooth correction)
+            if j < 2 * h0:
+                a -= START_LAG_FRACTION * plan.acceleration(0)
+            else:
+                a += self._catch_up.at(j - 2 * h0)
+        return a
+
+    def _advance_plan(self, used: ReferenceSample, was_moving: bool) -> None:
+        """Enhanced mode: the plan integrates the planned acceleration only."""
+        if was_moving and self.moving:
+            self.x_plan += self._ts * self.v_plan
+            self.v_plan += self._ts * used.a_xr
+            h0 = self._start_half
+            if h0 and self.j == 2 * h0:
+                # behind the LSPB by what the lagged quarter missed over 2 h0 samples
+                ts = self._ts
+                lagged = START_LAG_FRACTION * self._plan_x.acceleration(0)
+                dv = -lagged * (2.0 * h0) * ts
+                dp = -lagged * ts * ts * h0 * (2.0 * h0 - 1.0)
+                self._catch_up.plan(self._plan_x.n_blend - 2 * h0, ts, dp, dv, 0.0, 0.0)
+            start = self._n_final + self._n_correction // 8
+            if self.j == start:
+                self._correction.plan(self._n_final + self._n_correction - start, self._ts,
+                                      self.x_plan, self.v_plan, used.a_xr, self._x_target)
+            return
+        if was_moving:
+            # end of the move: the regulator has brought the reference back; hold the target
+            self.x_rm, self.v_xrm = self._x_target, 0.0
+        self.x_plan, self.v_plan = self.x_rm, self.v_xrm
 
 
 # --------------------------------------------------------------------------------------------
@@ -537,6 +712,44 @@ class _Axis:
         if v < -FRICTION_DEADBAND:
             return -self.alpha2
         return 0.0
+
+
+#: Enhanced mode: a quarter of the pendulum period is ``QUARTER_PERIOD sqrt(l / g)``.
+_QUARTER_PERIOD = 0.5 * math.pi
+
+#: Enhanced mode: bound on the shaping's half-split [samples] (a 2.3 m rope at Ts = 10 ms).
+SHAPING_HALF_MAX = 120
+
+#: Enhanced mode: fraction of the first acceleration step delayed by half a pendulum period.
+START_LAG_FRACTION = 0.25
+
+# The last step's split lags by 2/5 of a quarter period (0.1 T; a centred split lags T/4):
+# the swing at t_f is a/(2g) (1 - cos(2 pi 0.1)), about 0.1 a/g, for a velocity of
+# 0.15 a T left to the t_p correction.
+
+
+def _sincos(theta: float) -> tuple[float, float]:
+    """Enhanced mode: sin and cos by their Taylor polynomials (``enhanced::sincos``)."""
+    t = theta * theta
+    s = theta * (1.0 + t * (-1.0 / 6.0 + t * (1.0 / 120.0)))
+    c = 1.0 + t * (-0.5 + t * (1.0 / 24.0 + t * (-1.0 / 720.0)))
+    return s, c
+
+
+def shaping_half(rope: float, gravity: float, ts: float) -> int:
+    """Return a quarter of the pendulum period ``(pi/2) sqrt(l/g)`` in samples, rounded.
+
+    Parameters
+    ----------
+    rope, gravity, ts : float
+        Rope length [m], g [m/s^2], sample time [s].
+
+    Returns
+    -------
+    int
+        At most :data:`SHAPING_HALF_MAX`.
+    """
+    return min(int(_QUARTER_PERIOD * math.sqrt(rope / gravity) / ts + 0.5), SHAPING_HALF_MAX)
 
 
 # Flag bits as plain ints (IntFlag arithmetic is slow inside the step).
@@ -593,6 +806,9 @@ class TwinController:
         self._tx = _Axis(config.travel, self._ts)
         self._hl = _Axis(config.hoist, self._ts)
         self._reference = LspbReference(config)
+        self._enhanced = ControllerMode(config.mode) == ControllerMode.ENHANCED
+        self._e = config.enhanced
+        self._inv_gravity = 1.0 / self._gravity
         self._last_signals: dict[str, float] = {}
         self._set_state(0.0, 0.0)
 
@@ -677,6 +893,9 @@ class TwinController:
             axis.v_hat = 0.0
         self._reference.reset(x0, l0)
         self._theta_prev: float | None = None
+        # enhanced mode: swing estimate, last travel command, disturbance estimates
+        self._theta_hat = self._omega_hat = self._ucx_prev = 0.0
+        self._d_hat = [0.0, 0.0]
         self._faults = 0
         self._last_status = Status.OK
 
@@ -811,6 +1030,8 @@ class TwinController:
         y_l = float(y_l)
         y_theta = float(y_theta)
         tx, hl = self._tx, self._hl
+        if self._enhanced:
+            return self._run_enhanced(external, y_x, y_l, y_theta)
 
         # 0. measurement check (a latched fault stays until reset)
         if self._faults:
@@ -873,6 +1094,127 @@ class TwinController:
         self._last_signals = signals
         return np.array([u_x, u_l], dtype=float), signals
 
+    def _run_enhanced(self, external: ReferenceSample | None, y_x: float, y_l: float,
+                      y_theta: float) -> tuple[np.ndarray, dict[str, float]]:
+        """The enhanced servo law (docs/enhanced_mode.md "One step")."""
+        tx, hl, e = self._tx, self._hl, self._e
+        if self._faults:
+            self._faults |= Fault.LATCHED
+            return self._fault_step(y_x, y_l, y_theta, external)
+        faults = self._measurement_faults(y_x, y_l, y_theta)
+        if faults:
+            self._faults = faults
+            return self._fault_step(y_x, y_l, y_theta, external)
+
+        # 1. the shaping follows the measured rope: a quarter pendulum period, in samples
+        ts = self._ts
+        self._reference.rope = y_l
+        r = self._reference.sample() if external is None else external
+
+        # 2. swing observer: predict with the last travel command, correct with y_theta
+        theta_hat, omega_hat = self._swing_observer(y_theta, y_l, r.v_lrm)
+
+        # 3. command accelerations: the swing regulator on the swing estimate and on the
+        # reference's excursion from the plan (none for a user's sample)
+        u_cx, u_cl = r.a_xr, r.a_lr
+        dx = dv = 0.0
+        if external is None and self._reference.moving:
+            dx = r.x_rm - self._reference.x_plan
+            dv = r.v_xrm - self._reference.v_plan
+            u_cx = r.a_xr - e.k_excursion * dx - e.k_excursion_rate * dv
+        if r.swing_damping:
+            # the swing about the plan's quasi-static angle -a_xr / g
+            swing = theta_hat + r.a_xr * self._inv_gravity
+            u_cx += e.k_angle * swing + e.k_rate * omega_hat
+
+        # 4. computed disturbance from the estimate, plus the estimated constant disturbance
+        # the travel friction is signed by the plan (v_plan + Ts a_plan), which the swing
+        # regulator does not move: no sign chatter while the reference hovers about rest
+        v_fx = None
+        if external is None and self._reference.moving:
+            v_fx = self._reference.v_plan + ts * r.a_xr
+        sin_t, cos_t = _sincos(theta_hat)
+        fd_x, fd_l = self._computed_disturbance(r, u_cx, u_cl, y_l, theta_hat, omega_hat, v_fx,
+                                                (sin_t, cos_t))
+        fdt_x = fd_x + self._d_hat[0]
+        fdt_l = fd_l + self._d_hat[1]
+
+        # 5.-7. feedforward, feedback, saturation
+        u_ff_x = self._feedforward(tx, r.v_xrm, u_cx, fdt_x)
+        u_ff_l = self._feedforward(hl, r.v_lrm, u_cl, fdt_l)
+        u_fb_x = self._feedback(tx, r.x_rm, r.v_xrm)
+        u_fb_l = self._feedback(hl, r.l_rm, r.v_lrm)
+        u_raw_x = u_fb_x + u_ff_x
+        u_raw_l = u_fb_l + u_ff_l
+        u_x = self._saturate(tx, u_raw_x)
+        u_l = self._saturate(hl, u_raw_l)
+
+        flags = _state_flags(r.phase)
+        if u_x != u_raw_x:
+            flags |= _SAT_X
+        if u_l != u_raw_l:
+            flags |= _SAT_L
+        if r.swing_damping:
+            flags |= _DAMPING
+
+        signals = {
+            "sample": r.sample, "phase": int(r.phase), "faults": 0, "flags": flags,
+            "y_x": y_x, "y_l": y_l, "y_theta": y_theta, "dtheta": omega_hat,
+            "a_xr": r.a_xr, "a_lr": r.a_lr, "u_cx": u_cx, "u_cl": u_cl,
+            "x_rm": r.x_rm, "v_xrm": r.v_xrm, "l_rm": r.l_rm, "v_lrm": r.v_lrm,
+            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
+            "fd_hat_x": fdt_x, "fd_hat_l": fdt_l,
+            "u_ff_x": u_ff_x, "u_ff_l": u_ff_l, "u_fb_x": u_fb_x, "u_fb_l": u_fb_l,
+            "u_raw_x": u_raw_x, "u_raw_l": u_raw_l, "u_x": u_x, "u_l": u_l,
+        }
+
+        # 8. augmented observers, fed the applied voltage; 9. reference; 10. swing memory
+        self._d_hat[0] = self._disturbance_update(tx, y_x, u_x, fd_x, self._d_hat[0],
+                                                  e.travel_l_pos, e.travel_l_vel,
+                                                  e.travel_l_dist)
+        self._d_hat[1] = self._disturbance_update(hl, y_l, u_l, fd_l, self._d_hat[1],
+                                                  e.hoist_l_pos, e.hoist_l_vel, e.hoist_l_dist)
+        self._reference.advance(r, u_cx, u_cl)
+        self._theta_hat, self._omega_hat, self._ucx_prev = theta_hat, omega_hat, u_cx
+        self._theta_prev = y_theta
+        self._last_status = Status.OK
+        self._last_signals = signals
+        return np.array([u_x, u_l], dtype=float), signals
+
+    def _swing_observer(self, y_theta: float, y_l: float, v_l: float) -> tuple[float, float]:
+        """Swing estimate ``(theta, omega)`` of this step (current-estimator form).
+
+        Predicts the linearised pendulum ``l theta'' = -g theta - a_x - 2 l' theta'`` over the
+        last sample (``a_x`` the last travel command, ``l`` the measured rope, ``l'`` the
+        reference hoist speed), then corrects with the angle measured now. The first step
+        after a reset takes the measured angle and a zero rate.
+        """
+        if self._theta_prev is None:
+            return y_theta, 0.0
+        ts, e = self._ts, self._e
+        th, om = self._theta_hat, self._omega_hat
+        alpha = -(self._gravity * th + self._ucx_prev + 2.0 * v_l * om) / y_l
+        th_pred = th + ts * om + 0.5 * ts * ts * alpha
+        om_pred = om + ts * alpha
+        innovation = y_theta - th_pred
+        return th_pred + e.obs_theta * innovation, om_pred + e.obs_omega * innovation
+
+    def _disturbance_update(self, axis: _Axis, y: float, u: float, fd: float, d: float,
+                            l_pos: float, l_vel: float, l_dist: float) -> float:
+        """Axis observer with a constant-disturbance state; returns the new ``d_hat``.
+
+        ``e = y - p_hat``; ``p_hat := p_hat + Ts v_hat + l_pos e``;
+        ``v_hat := a v_hat + b u - bd (fd + d_hat) + l_vel e``; ``d_hat := d_hat + l_dist e``,
+        bounded by ``dist_max``.
+        """
+        err = y - axis.p_hat
+        p_hat = axis.p_hat + axis.ts * axis.v_hat + l_pos * err
+        v_hat = axis.a * axis.v_hat + axis.b * u - axis.bd * (fd + d) + l_vel * err
+        axis.p_hat = p_hat
+        axis.v_hat = v_hat
+        bound = self._e.dist_max
+        return min(max(d + l_dist * err, -bound), bound)
+
     # ---------------------------------------------------------------- parts of Fig. 2
     def _measurement_faults(self, y_x: float, y_l: float, y_theta: float) -> int:
         """Fault bits of a measurement triple (0 when it is valid)."""
@@ -920,14 +1262,24 @@ class TwinController:
         return a_xr, a_lr
 
     def _computed_disturbance(self, r: ReferenceSample, u_cx: float, u_cl: float, y_l: float,
-                              y_theta: float, dtheta: float) -> tuple[float, float]:
-        """Computed disturbance of eqs (4), (5), (17), friction sign from ``v_rm + Ts u_c``."""
+                              y_theta: float, dtheta: float,
+                              v_friction_x: float | None = None,
+                              trig: tuple[float, float] | None = None) -> tuple[float, float]:
+        """Computed disturbance of eqs (4), (5), (17), friction sign from ``v_rm + Ts u_c``.
+
+        ``v_friction_x`` (enhanced mode) replaces the travel velocity the friction sign is
+        taken from, ``trig`` the sine and cosine of ``y_theta``.
+        """
         tx, hl = self._tx, self._hl
         m, g, ts = self._mass, self._gravity, self._ts
-        s = math.sin(y_theta)
-        c = math.cos(y_theta)
+        if trig is None:
+            s = math.sin(y_theta)
+            c = math.cos(y_theta)
+        else:
+            s, c = trig
+        v_fx = r.v_xrm + ts * u_cx if v_friction_x is None else v_friction_x
         fd_x = (tx.c * m * (s * s * u_cx + s * u_cl - y_l * s * dtheta * dtheta - g * c * s)
-                + tx.friction(r.v_xrm + ts * u_cx))
+                + tx.friction(v_fx))
         fd_l = (hl.c * m * (u_cl + s * u_cx - y_l * dtheta * dtheta - g * c)
                 + hl.friction(r.v_lrm + ts * u_cl))
         return fd_x, fd_l

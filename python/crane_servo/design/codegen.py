@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controller.config import AxisConfig, ControllerConfig
+from ..controller.config import AxisConfig, ControllerConfig, EnhancedConfig
 from ..errors import DesignError
 from .gains import Gains
 
@@ -41,7 +41,8 @@ def _literal(value: float | int | bool, scalar: str, name: str) -> str:
     return repr(float(value))
 
 
-def _axis_initializer(axis: AxisConfig, scalar: str, indent: str, prefix: str) -> str:
+def _axis_initializer(axis: AxisConfig | EnhancedConfig, scalar: str, indent: str,
+                      prefix: str) -> str:
     rows = [f"{indent}    {_literal(getattr(axis, f.name), scalar, prefix + f.name)}, "
             f"/* {f.name} */"
             for f in dataclasses.fields(axis)]
@@ -52,7 +53,7 @@ def _config_initializer(config: ControllerConfig, scalar: str) -> str:
     rows = []
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
-        if isinstance(value, AxisConfig):
+        if isinstance(value, (AxisConfig, EnhancedConfig)):
             rows.append(f"    {_axis_initializer(value, scalar, '    ', f.name + '.')}, "
                         f"/* {f.name} */")
         else:
@@ -82,6 +83,10 @@ def render_header(gains: Gains, guard: str = "CRANE_SERVO_GAINS_H") -> str:
     ts_literal = _literal(config.ts, "double", "ts")
     notes = [f" *   {g.name}: eig(A-BK) = [{_poles(g.closed_loop_poles, g.name)}], "
              f"eig(A-LC) = [{_poles(g.observer_poles, g.name)}]" for g in gains.axes()]
+    if gains.provenance:  # the crane file the design came from, and its hash
+        name = str(gains.provenance.get('crane_file', '?')).replace('*/', '*_/')
+        notes.append(f" * Crane file: {' '.join(name.split())} (sha256 "
+                     f"{gains.provenance.get('crane_sha256', '?')})")
     config_d = _config_initializer(config, "double")
     config_f = _config_initializer(config, "float")
     return f"""/*

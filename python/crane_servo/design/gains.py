@@ -181,6 +181,9 @@ class Gains:
         Table III values the limits and timing came from.
     settings : DesignSettings
         The designer's choices.
+    provenance : dict or None
+        Where the model came from (``crane_file``, ``crane_sha256``) when it was read from a
+        crane file (:mod:`crane_servo.files.crane`); recorded in gains.json and the header.
     """
 
     ts: float
@@ -191,6 +194,7 @@ class Gains:
     crane: CraneParams
     trajectories: Trajectories
     settings: DesignSettings = field(default_factory=DesignSettings)
+    provenance: dict[str, str] | None = None
 
     def axes(self) -> tuple[AxisGains, AxisGains]:
         """Return ``(travel, hoist)``."""
@@ -211,6 +215,7 @@ class Gains:
             "crane": dataclasses.asdict(self.crane),
             "trajectories": dataclasses.asdict(self.trajectories),
             "settings": dataclasses.asdict(self.settings),
+            **({"provenance": dict(self.provenance)} if self.provenance else {}),
         }
 
     def to_json(self, path: str | Path | None = None) -> str:

@@ -27,8 +27,9 @@ from ..files.scenario import ExcitationLimits, ExcitationMove, RunSpec, Scenario
 from ..model.params import CraneParams
 from ..model.trips import Trip
 from ..sim.plant import CranePlant
-from .acceptance import PAPER_CRITERIA, check_trips
-from .closed_loop import Backend, Controller, ProgressFn, make_controller
+from .acceptance import check_run
+from ..controller.registry import build_controller
+from .closed_loop import Backend, Controller, ProgressFn
 from .metrics import TripMetrics, trip_metrics
 from .paper import Run, Scenario
 from .trace import PLANT_COLUMNS, SIGNAL_COLUMNS, Trace
@@ -145,14 +146,15 @@ def _limit_broken(y: np.ndarray, prev: np.ndarray | None, lim: ExcitationLimits,
 
 
 def _run_one(gains: Gains, crane: CraneFile, scenario: ScenarioFile, spec: RunSpec,
-             backend: Backend, scalar: str, progress: ProgressFn | None) -> tuple[Run, str | None]:
+             backend: Backend, scalar: str, progress: ProgressFn | None,
+             controller_name: str) -> tuple[Run, str | None]:
     model = gains.crane
     plant_params = scenario.plant.crane(model)
     legacy = _legacy_scenario(scenario, spec, plant_params, model)
     config = legacy.controller_config(gains)
     ts, n_final, n_corr = config.ts, config.n_final, config.n_correction
     n_trip = n_final + n_corr
-    controller: Controller = make_controller(config, backend, scalar)
+    controller: Controller = build_controller(controller_name, gains, legacy, backend, scalar)
     init = scenario.initial
     plant_core = CranePlant(plant_params, scenario.plant.options, init.state())
     bias = hold_voltage(model)
@@ -235,7 +237,7 @@ def _run_one(gains: Gains, crane: CraneFile, scenario: ScenarioFile, spec: RunSp
 
 def run_files(crane: CraneFile, scenario: ScenarioFile, backend: Backend = "library",
               scalar: str = "double", progress: ProgressFn | None = None,
-              gains: Gains | None = None) -> FileRun:
+              gains: Gains | None = None, controller: str = "paper") -> FileRun:
     """Run a scenario file on the simulated crane with the gains of a crane file.
 
     Parameters
@@ -250,6 +252,9 @@ def run_files(crane: CraneFile, scenario: ScenarioFile, backend: Backend = "libr
         ``progress(name, samples_done, samples_total)``.
     gains : Gains, optional
         A design to use instead of designing from ``crane`` (it must be ``crane``'s).
+    controller : str
+        A name of :data:`~crane_servo.controller.registry.CONTROLLERS`: the paper's controller
+        (default; each run's swing gain and correction), its enhanced mode, or a baseline.
 
     Returns
     -------
@@ -266,7 +271,8 @@ def run_files(crane: CraneFile, scenario: ScenarioFile, backend: Backend = "libr
     gains = crane.design() if gains is None else gains
     out = FileRun(gains=gains, runs={}, crane=crane, scenario=scenario)
     for spec in scenario.runs:
-        run, stopped = _run_one(gains, crane, scenario, spec, backend, scalar, progress)
+        run, stopped = _run_one(gains, crane, scenario, spec, backend, scalar, progress,
+                                controller)
         out.runs[spec.name] = run
         if stopped is not None:
             out.stopped[spec.name] = stopped
@@ -283,9 +289,8 @@ def acceptance(run: Run, k_theta: float) -> list[dict[str, Any]]:
     """
     if not run.trips:
         return []
-    criteria = [c for c in PAPER_CRITERIA if c.name != "swing" or k_theta > 0]
     return [{"name": r.criterion.name, "worst": r.worst, "limit": r.criterion.limit,
-             "worst_trip": r.worst_trip, "ok": r.ok} for r in check_trips(run.trips, criteria)]
+             "worst_trip": r.worst_trip, "ok": r.ok} for r in check_run(run, k_theta > 0)]
 
 
 def write_results(result: FileRun, out: str | Path, plots: bool = True) -> Path:

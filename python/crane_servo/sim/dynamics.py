@@ -84,6 +84,10 @@ class CraneDynamics:
         sin, cos = math.sin, math.cos
         self.params = params
         self.damping = damping
+        #: The floats the right-hand side computes with (the compiled batch plant,
+        #: :mod:`crane_servo.sim.batch`, takes these very values).
+        self.constants = {"g": g, "jx": jx, "jl_eff": jl_eff, "kx": kx, "kl": kl, "bx": bx,
+                          "bl": bl, "mcx": mcx, "mcl": mcl}
 
         def drive(l: float, vx: float, vl: float, s: float, c: float, om: float,  # noqa: E741
                   ux: float, ul: float) -> tuple[float, float]:

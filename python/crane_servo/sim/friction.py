@@ -52,8 +52,10 @@ the controller's slow ``t_p`` ramps (1e-5..1e-4 m/s) the plant's friction is onl
 of the ``alpha`` the controller compensates, so it overshoots (0.29 mm final error on trip 1
 of the paper experiment, vs 0.008 mm with stick-slip); the price of a smaller ``v_eps`` is
 stiffness, ``alpha / (v_eps J)`` = 1533 1/s for the paper's travel at 2e-4 m/s, that the
-fixed-step RK4 must resolve (the automatic substep keeps ``h lambda = 1.5``: 11 substeps per
-10 ms sample, about 45 us per sample; 1e-5 m/s would need about 200).
+fixed-step RK4 must resolve (the automatic substep keeps ``h lambda = 0.3``: 52 substeps per
+10 ms sample, about 0.3 ms per sample; stable up to 2.8, but in the closed loop an axis creeps
+inside the band and ``h lambda = 1.5`` put the paper run 0.6 mm off its ``solve_ivp``
+reference; 1e-5 m/s would need about 1000 substeps).
 """
 
 from __future__ import annotations
@@ -338,6 +340,8 @@ class TanhFriction:
         self.v_eps = float(v_eps)
         (a1x, a2x), (a1l, a2l) = self.levels
         inv_eps = 1.0 / self.v_eps
+        #: ``1 / v_eps``, as the right-hand side uses it.
+        self.inv_eps = inv_eps
         tanh = math.tanh
         free_x, free_l = not locked[0], not locked[1]
         dyn = dynamics.rhs

@@ -70,9 +70,10 @@ class PlantOptions:
     rk4_max_step : float or None
         Largest RK4 substep [s]; a ZOH interval ``ts`` uses ``ceil(ts / rk4_max_step)``
         equal substeps. ``None`` (default) picks, for stick-slip friction (or none), 2 ms
-        (5 substeps per 10 ms sample), and for tanh friction ``min(5 ms, 1.5 / lambda)``
+        (5 substeps per 10 ms sample), and for tanh friction ``min(5 ms, 0.3 / lambda)``
         with the friction stiffness ``lambda = alpha / (v_eps J)``
-        (:meth:`CranePlant.friction_stiffness`): 11 substeps per sample at ``v_eps = 2e-4``.
+        (:meth:`CranePlant.friction_stiffness`): 52 substeps per sample at ``v_eps = 2e-4``
+        (what agreement with the ``solve_ivp`` reference in the closed loop takes).
     method : str
         ``solve_ivp`` method.
     rtol, atol : float

@@ -38,8 +38,11 @@ STATE_NAMES = ("x", "v_x", "l", "v_l", "theta", "omega")
 
 #: Largest ``h * lambda`` the RK4 stability guard accepts (RK4's real-axis limit is 2.785).
 _RK4_STABILITY = 2.0
-#: ``h * lambda`` of the automatic RK4 substep, and its upper bound [s].
-_RK4_AUTO_HLAMBDA = 1.5
+#: ``h * lambda`` of the automatic RK4 substep, and its upper bound [s]. 0.3, not the stability
+#: limit: in the closed loop an axis creeps inside the tanh band for seconds, and at 1.5 the
+#: four trips were 0.64 mm / 1.5 mrad off their own solve_ivp run (0.3: 0.4 um / 2e-8 rad,
+#: tests/python/test_batch_plant.py).
+_RK4_AUTO_HLAMBDA = 0.3
 _RK4_DEFAULT_STEP = 5e-3
 #: Automatic RK4 substep without friction stiffness (stick-slip friction or none) [s].
 _RK4_SMOOTH_STEP = 2e-3

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from ...design.gains import Gains
-from ...experiments.acceptance import PAPER_CRITERIA, check_trips, passed
+from ...experiments.acceptance import check_run, passed
 from ...experiments.report import metrics_table, write_outputs
 from .loop import RtdacResult
 from .profile import Profile
@@ -20,9 +20,7 @@ def acceptance(result: RtdacResult) -> list[Any]:
     swing control); empty when no trip completed."""
     if not result.run.trips:
         return []
-    criteria = [c for c in PAPER_CRITERIA
-                if c.name != "swing" or (result.run.scenario.k_theta or 0) > 0]
-    return check_trips(result.run.trips, criteria)
+    return check_run(result.run, (result.run.scenario.k_theta or 0) > 0)
 
 
 def write_rtdac_outputs(result: RtdacResult, gains: Gains, profile: Profile,

@@ -3,7 +3,8 @@
 FNV-1a 64 over the canonical serialisation of the C struct ``cs_config_d``: every field in its
 declaration order (``crane_servo.h``; the axes nested, travel then hoist), a double as its
 IEEE-754 binary64 bit pattern (8 bytes little-endian), an integer as 4 bytes little-endian --
-280 bytes. The firmware computes the same from the configuration it was built from
+280 bytes. A configuration in the enhanced mode (``mode`` != 0) appends ``mode`` and its 13
+``enhanced`` gains (108 bytes more), so the paper's configurations hash as before. The firmware computes the same from the configuration it was built from
 (``include/crane_servo/wire/config_hash.hpp``), so a harness can refuse a board built with
 other gains.
 """
@@ -12,7 +13,9 @@ from __future__ import annotations
 
 import struct
 
-from ...controller.config import AxisConfig, ControllerConfig
+import dataclasses
+
+from ...controller.config import AxisConfig, ControllerConfig, EnhancedConfig
 
 __all__ = ["config_bytes", "config_hash"]
 
@@ -31,7 +34,7 @@ def _axis_bytes(axis: AxisConfig) -> bytes:
 
 
 def config_bytes(config: ControllerConfig) -> bytes:
-    """Return the canonical serialisation of ``config`` (280 bytes).
+    """Return the canonical serialisation of ``config`` (280 bytes; 388 in the enhanced mode).
 
     Parameters
     ----------
@@ -42,7 +45,12 @@ def config_bytes(config: ControllerConfig) -> bytes:
     ints = struct.pack("<IIi", int(config.n_final), int(config.n_correction),
                        int(bool(config.enforce_passivity)))
     tail = struct.pack("<i", int(config.correction))
-    return head + ints + _axis_bytes(config.travel) + _axis_bytes(config.hoist) + tail
+    data = head + ints + _axis_bytes(config.travel) + _axis_bytes(config.hoist) + tail
+    if int(config.mode) != 0:
+        data += struct.pack("<i13d", int(config.mode),
+                            *(float(getattr(config.enhanced, f.name))
+                              for f in dataclasses.fields(EnhancedConfig)))
+    return data
 
 
 def fnv1a64(data: bytes) -> int:

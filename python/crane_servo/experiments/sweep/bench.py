@@ -1,0 +1,199 @@
+"""Throughput of the closed loop, the ways it can be run (``crane-servo sweep-bench``).
+
+One *scenario-step* is one controller step plus one plant sample. Measured, on the same
+scenarios (the paper's four trips, stick-slip plant, encoder noise):
+
+- the compiled batch kernel in this process (:func:`crane_servo.sim.batch.run_batch`);
+- the same chunks on a Dask ``LocalCluster`` of 1 worker (its overhead against this process)
+  and of ``workers`` workers;
+- today's per-sample Python loop (:func:`crane_servo.experiments.paper.run_scenario`);
+- the loop written the way users usually write it: ``scipy.integrate.solve_ivp`` over every
+  sample, and python-control's ``input_output_response`` over every sample, both on the
+  plant's own right-hand side (tanh friction: a smooth ODE those integrators can take);
+- memory per 1,000 scenarios in flight (peak RSS growth of a 1,000-scenario batch).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from ...controller.binding import LibraryController
+from ...design.gains import Gains
+from ...model.trips import paper_trips
+from ...sim.options import PlantOptions
+from ...sim.plant import CranePlant
+from ..paper import Scenario, run_scenario
+
+__all__ = ["bench_scenarios", "run_bench"]
+
+_STEPS = 4 * 1400  # samples of the paper's four trips
+
+
+def bench_scenarios(n: int, offset: int = 0) -> list[Scenario]:
+    """``n`` noisy stick-slip scenarios of the paper's trips (each its own noise seed)."""
+    return [Scenario(f"bench-{i}", k_theta=0.2 if i % 2 else 0.0,
+                     plant_options=PlantOptions(noise_std=(0.3, 0.3, 0.3), seed=i),
+                     initial_swing=(0.01 * ((i % 7) - 3) / 3, 0.0))
+            for i in range(offset, offset + n)]
+
+
+def _bench_chunk(start: int, stop: int) -> tuple[float, float]:
+    """A Dask task: run scenarios ``start..stop-1`` of :func:`bench_scenarios`; its wall and
+    CPU seconds."""
+    from ...sim.batch import run_batch
+    from .runner import _gains
+
+    gains = _gains()
+    t0, c0 = time.perf_counter(), time.process_time()
+    run_batch(gains, bench_scenarios(stop - start, start))
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+def _user_loop(gains: Gains, samples: int, integrate: Callable[..., np.ndarray]) -> float:
+    """Seconds per sample of the closed loop with ``integrate(plant, state, u, ts)``."""
+    config = gains.config
+    controller = LibraryController(config)
+    plant = CranePlant(gains.crane, PlantOptions(friction_model="tanh"),
+                       [0.05, 0.0, 0.25, 0.0, 0.0, 0.0])
+    trip = paper_trips(gains.trajectories)[0]
+    controller.reset(0.05, 0.25)
+    controller.start_move(trip.x_target, trip.l_target, trip.zone)
+    state = plant.state
+    t0 = time.perf_counter()
+    for _ in range(samples):
+        y = plant.measure(state)
+        u, _status = controller.step_voltages(float(y[0]), float(y[1]), float(y[2]))
+        state = integrate(plant, state, plant.apply_limits(u), config.ts)
+    return (time.perf_counter() - t0) / samples
+
+
+def _solve_ivp_step(plant: CranePlant, state: np.ndarray, u: np.ndarray, ts: float) -> np.ndarray:
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(plant.derivatives, (0.0, ts), state, args=(u,), rtol=1e-6, atol=1e-9)
+    return sol.y[:, -1]
+
+
+def _control_step_factory() -> Callable[..., np.ndarray]:
+    import control as ct
+
+    cache: dict[int, Any] = {}
+
+    def step(plant: CranePlant, state: np.ndarray, u: np.ndarray, ts: float) -> np.ndarray:
+        sys = cache.get(id(plant))
+        if sys is None:
+            sys = ct.nlsys(lambda t, x, uu, params: plant.derivatives(t, x, uu), None,
+                           inputs=2, states=6, name="crane")
+            cache[id(plant)] = sys
+        resp = ct.input_output_response(sys, [0.0, ts], np.column_stack([u, u]), X0=state,
+                                        solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-9})
+        return np.asarray(resp.states)[:, -1]
+
+    return step
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_bench(gains: Gains, scenarios: int = 1000, chunk: int = 250, workers: int = 2,
+              user_samples: int = 100, memory_scenarios: int = 1000,
+              print_line: Callable[[str], None] = print) -> dict:
+    """Measure and print the throughput figures; return them as a dict.
+
+    Parameters
+    ----------
+    gains : Gains
+        The design.
+    scenarios : int
+        Scenarios of the batch measurements (each 5,600 scenario-steps).
+    chunk : int
+        Scenarios per task.
+    workers : int
+        Workers of the second local cluster (0: skip the Dask measurements).
+    user_samples : int
+        Samples of the per-sample solve_ivp / python-control loops.
+    memory_scenarios : int
+        Size of the batch whose memory is measured (scaled to 1,000: the kernel's buffers
+        and the controllers grow linearly with the batch).
+    print_line : callable
+        Where the lines go.
+    """
+    from ...sim.batch import run_batch
+    from .runner import local_cluster
+
+    out: dict[str, Any] = {"scenarios": scenarios, "chunk": chunk}
+    load0 = os.getloadavg()[0]
+    bounds = [(s, min(s + chunk, scenarios)) for s in range(0, scenarios, chunk)]
+    steps = scenarios * _STEPS
+    run_batch(gains, bench_scenarios(2))  # load the library, warm the caches
+    rss0 = _rss_mb()  # before any large batch: the peak growth is the batch's
+    run_batch(gains, bench_scenarios(memory_scenarios))
+    out["memory_mb_per_1000"] = max(_rss_mb() - rss0, 0.0) * 1000 / memory_scenarios
+    print_line(f"memory per 1,000 scenarios in flight: {out['memory_mb_per_1000']:.1f} MB peak "
+               f"RSS growth (a batch of {memory_scenarios}; process baseline {rss0:.0f} MB)")
+    t0, c0 = time.perf_counter(), time.process_time()
+    for a, b in bounds:
+        _bench_chunk(a, b)
+    single, cpu = time.perf_counter() - t0, time.process_time() - c0
+    out["single_process_steps_per_s"] = steps / single
+    out["single_process_steps_per_cpu_s"] = steps / cpu
+    print_line(f"compiled batch kernel, one process: {steps / single / 1e6:.2f} M "
+               f"scenario-steps/s ({scenarios} scenarios x {_STEPS} samples in {single:.2f} s; "
+               f"{steps / cpu / 1e6:.2f} M per CPU-second)")
+    if workers > 0:
+        from distributed import Client
+
+        for n in sorted({1, workers}):
+            with local_cluster(n) as cluster, Client(cluster) as client:
+                client.run(_bench_chunk, 0, 2)  # workers import and design before the clock
+                t0 = time.perf_counter()
+                tasks = client.gather([client.submit(_bench_chunk, a, b, pure=False)
+                                       for a, b in bounds])
+                wall = time.perf_counter() - t0
+            busy = sum(t[0] for t in tasks)
+            cpu_rate = steps / sum(t[1] for t in tasks)
+            out[f"dask_{n}_workers_steps_per_s"] = steps / wall
+            out[f"dask_{n}_workers_steps_per_cpu_s"] = cpu_rate
+            line = f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}: " \
+                   f"{steps / wall / 1e6:.2f} M scenario-steps/s ({wall:.2f} s; " \
+                   f"{cpu_rate / 1e6:.2f} M per worker CPU-second)"
+            if n == 1:
+                # the same chunks one after the other: the wall time beyond the tasks' own
+                # is Dask's (scheduling, transfer), and against this process's run
+                out["dask_overhead"] = wall / busy - 1.0
+                out["dask_overhead_vs_process"] = wall / single - 1.0
+                line += f"; overhead {100 * (wall / busy - 1):+.1f} % over its tasks' time, " \
+                        f"{100 * (wall / single - 1):+.1f} % against one process"
+            print_line(line)
+    t0 = time.perf_counter()
+    ref = run_scenario(gains, bench_scenarios(1)[0])
+    python_loop = (time.perf_counter() - t0) / len(ref.trace)
+    out["python_loop_steps_per_s"] = 1.0 / python_loop
+    print_line(f"per-sample Python loop (run_scenario): {1 / python_loop:,.0f} scenario-steps/s "
+               f"({python_loop * 1e6:.0f} us per step)")
+    ivp = _user_loop(gains, user_samples, _solve_ivp_step)
+    out["solve_ivp_steps_per_s"] = 1.0 / ivp
+    print_line(f"solve_ivp per sample: {1 / ivp:,.0f} scenario-steps/s ({ivp * 1e6:.0f} us per "
+               f"step, {ivp / python_loop:.1f}x the Python loop)")
+    try:
+        step = _control_step_factory()
+    except ImportError:  # python-control is a test dependency, not a runtime one
+        print_line("python-control input_output_response per sample: not measured "
+                   "(pip install control)")
+    else:
+        ctl = _user_loop(gains, user_samples, step)
+        out["python_control_steps_per_s"] = 1.0 / ctl
+        print_line(f"python-control input_output_response per sample: {1 / ctl:,.0f} "
+                   f"scenario-steps/s ({ctl * 1e6:.0f} us per step, {ctl / python_loop:.1f}x "
+                   f"the Python loop)")
+    load = os.getloadavg()[0]
+    out["load_average"] = [load0, load]
+    print_line(f"machine load (1-min average) at start / end: {load0:.1f} / {load:.1f} on "
+               f"{os.cpu_count()} cores (the figures assume a quiet machine)")
+    return out

@@ -1,0 +1,461 @@
+// The simulated crane of python/crane_servo/sim, one scenario, on plain doubles: a
+// transliteration, operation for operation and in the same order, of
+//   dynamics.CraneDynamics.rhs / holding_forces, friction.StickSlip (classify, events,
+//   advance_rk4), friction.TanhFriction, integrators.rk4_fixed / rk4_locate,
+//   plant.CranePlant._limits / step, encoders.Encoders.read,
+// so that with -ffp-contract=off and the same libm (std::sin/cos/tanh are glibc's, as
+// Python's math.*) every result is the same double. Change both or neither.
+#ifndef CRANE_SERVO_SIM_BATCH_PLANT_HPP
+#define CRANE_SERVO_SIM_BATCH_PLANT_HPP
+
+#include <cmath>
+#include <cstdint>
+
+#include "crane_servo_sim.h"
+
+namespace crane_servo_sim {
+
+// friction._MAX_EVENTS: mode switches handled per RK4 substep.
+constexpr int kMaxEvents = 16;
+
+struct Mode {
+    int mx;
+    int ml;
+};
+
+struct Args {  // StickSlip.mode_args / the arguments of CraneDynamics.rhs after the state
+    double ux, ul, fx, fl;
+    bool free_x, free_l;
+};
+
+class Plant {
+public:
+    explicit Plant(const cs_sim_plant& p) : p_(p) {}
+
+    // CraneDynamics.rhs
+    void rhs(const double* y, const Args& a, double* d) const
+    {
+        const double vx = y[1], l = y[2], vl = y[3], th = y[4], om = y[5];
+        double s, c;
+        sincos(th, s, c);
+        double r1, r2;
+        drive(l, vx, vl, s, c, om, a.ux, a.ul, r1, r2);
+        double xdd, ldd;
+        if (!a.free_x) {
+            xdd = 0.0;
+            ldd = a.free_l ? (r2 - a.fl) / p_.jl_eff : 0.0;
+        } else {
+            r1 -= a.fx;
+            const double a11 = p_.jx + p_.mcx * s * s;
+            if (!a.free_l) {
+                xdd = r1 / a11;
+                ldd = 0.0;
+            } else {
+                r2 -= a.fl;
+                const double a12 = p_.mcx * s;
+                const double a21 = p_.mcl * s;
+                const double det = a11 * p_.jl_eff - a12 * a21;
+                xdd = (r1 * p_.jl_eff - a12 * r2) / det;
+                ldd = (a11 * r2 - a21 * r1) / det;
+            }
+        }
+        const double thdd = -(c * xdd + 2.0 * vl * om + p_.g * s) / l;
+        d[0] = vx;
+        d[1] = xdd;
+        d[2] = vl;
+        d[3] = ldd;
+        d[4] = om;
+        d[5] = thdd;
+    }
+
+    // CraneDynamics.holding_forces
+    void hold(const double* y, const Args& a, double& hx, double& hl) const
+    {
+        const double vx = y[1], l = y[2], vl = y[3], th = y[4], om = y[5];
+        double s, c;
+        sincos(th, s, c);
+        double r1, r2;
+        drive(l, vx, vl, s, c, om, a.ux, a.ul, r1, r2);
+        if (!a.free_x) {
+            if (!a.free_l) {
+                hx = r1;
+                hl = r2;
+                return;
+            }
+            hx = r1 - p_.mcx * s * (r2 - a.fl) / p_.jl_eff;
+            hl = 0.0;
+            return;
+        }
+        if (!a.free_l) {
+            hx = 0.0;
+            hl = r2 - p_.mcl * s * (r1 - a.fx) / (p_.jx + p_.mcx * s * s);
+            return;
+        }
+        hx = 0.0;
+        hl = 0.0;
+    }
+
+    // The plant's right-hand side for tanh friction or none (plant.CranePlant._rhs).
+    void smooth_rhs(const double* y, double ux, double ul, double* d) const
+    {
+        Args a{ux, ul, 0.0, 0.0, !p_.lock_travel, !p_.lock_hoist};
+        if (p_.friction == 2) {
+            a.fx = tanh_force(y[1], p_.kinetic[0], p_.kinetic[1]);
+            a.fl = tanh_force(y[3], p_.kinetic[2], p_.kinetic[3]);
+        }
+        rhs(y, a, d);
+    }
+
+    // StickSlip.mode_args
+    Args mode_args(double ux, double ul, int mx, int ml) const
+    {
+        const double fx = mx == 0 ? 0.0 : mx > 0 ? p_.kinetic[0] : -p_.kinetic[1];
+        const double fl = ml == 0 ? 0.0 : ml > 0 ? p_.kinetic[2] : -p_.kinetic[3];
+        return Args{ux, ul, fx, fl, mx != 0, ml != 0};
+    }
+
+    // integrators.rk4_fixed, n = 1, on the mode's flow (stick-slip) ...
+    void rk4_mode(const double* y, double h, const Args& a, double* out) const
+    {
+        rk4(y, h, 1, out, [&](const double* z, double* d) { rhs(z, a, d); });
+    }
+
+    // CranePlant._limits (u already finite: it comes from the controller)
+    void limits(double& ux, double& ul) const
+    {
+        const double lim = p_.u_max;
+        if (p_.saturate) {
+            ux = clip(ux, lim);
+            ul = clip(ul, lim);
+        }
+        const double step = p_.pwm_step;
+        if (step > 0) {
+            ux = step * std::nearbyint(ux / step);
+            ul = step * std::nearbyint(ul / step);
+            if (p_.saturate) {
+                ux = clip(ux, p_.pwm_top);
+                ul = clip(ul, p_.pwm_top);
+            }
+        }
+    }
+
+    // CranePlant.step after _limits; false on a PlantError.
+    bool step(double* y, double ux, double ul, double ts) const
+    {
+        const int n = p_.n_sub;
+        const double h = ts / static_cast<double>(n);
+        double end[6];
+        if (p_.friction == 1) {
+            for (int i = 0; i < 6; ++i) {
+                end[i] = y[i];
+            }
+            advance_rk4(end, h, n, ux, ul);
+        } else {
+            rk4(y, h, n, end, [&](const double* z, double* d) { smooth_rhs(z, ux, ul, d); });
+        }
+        for (int i = 0; i < 6; ++i) {
+            y[i] = end[i];
+        }
+        for (int i = 0; i < 6; ++i) {
+            if (!std::isfinite(end[i])) {
+                return false;
+            }
+        }
+        return end[2] > 0;
+    }
+
+    // Encoders.read at the state y; z: 3 standard normals (used when noisy).
+    void read(const double* y, const double* z, double* out) const
+    {
+        const double q[3] = {y[0], y[2], y[4]};
+        for (int i = 0; i < 3; ++i) {
+            double raw = (q[i] - p_.zero[i]) / p_.resolution[i];
+            if (p_.noisy) {
+                raw = raw + p_.noise_std[i] * z[i];
+            }
+            const double quant = p_.quant_floor ? std::floor(raw) : std::nearbyint(raw);
+            const auto counts = static_cast<std::int64_t>(quant);
+            out[i] = p_.zero[i] + static_cast<double>(counts) * p_.resolution[i];
+        }
+    }
+
+private:
+    const cs_sim_plant& p_;
+    static void sincos(double th, double& s, double& c)
+    {
+        s = std::sin(th);
+        c = std::cos(th);
+    }
+
+    static double clip(double v, double lim)
+    {  // min(max(v, -lim), lim) with Python's tie rules
+        const double a = (-lim > v) ? -lim : v;
+        return (lim < a) ? lim : a;
+    }
+
+    double tanh_force(double v, double a1, double a2) const
+    {  // TanhFriction force
+        const double f = std::tanh(v * p_.inv_eps);
+        return f * (f >= 0.0 ? a1 : a2);
+    }
+
+    void drive(double l, double vx, double vl, double s, double c, double om, double ux,
+               double ul, double& r1, double& r2) const
+    {
+        const double cent = l * om * om + p_.g * c;
+        r1 = p_.kx * ux - p_.bx * vx + p_.mcx * s * cent;
+        r2 = p_.kl * ul - p_.bl * vl + p_.mcl * cent;
+    }
+
+    // integrators.rk4_fixed
+    template <typename F>
+    static void rk4(const double* y, double h, int n, double* out, F f)
+    {
+        double y0[6], a[6], b[6], c[6], d[6], t[6];
+        for (int i = 0; i < 6; ++i) {
+            y0[i] = y[i];
+        }
+        const double h2 = 0.5 * h;
+        const double h6 = h / 6.0;
+        for (int k = 0; k < n; ++k) {
+            f(y0, a);
+            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h2 * a[i];
+            f(t, b);
+            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h2 * b[i];
+            f(t, c);
+            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h * c[i];
+            f(t, d);
+            for (int i = 0; i < 6; ++i) y0[i] += h6 * (a[i] + 2.0 * (b[i] + c[i]) + d[i]);
+        }
+        for (int i = 0; i < 6; ++i) {
+            out[i] = y0[i];
+        }
+    }
+
+    // ---- stick-slip (friction.StickSlip) ----------------------------------------------------
+    bool locked(int i) const { return i == 0 ? p_.lock_travel != 0 : p_.lock_hoist != 0; }
+    double pos_level(int i) const { return p_.levels[2 * i]; }
+    double neg_level(int i) const { return p_.levels[2 * i + 1]; }
+
+    // StickSlip.classify (snaps y's velocities of stuck axes)
+    Mode classify(double* y, double ux, double ul, const int* hint) const
+    {
+        const double vst = p_.v_stick;
+        int modes[2] = {0, 0};
+        bool cand[2] = {false, false};
+        for (int i = 0; i < 2; ++i) {
+            const int h = hint[i];
+            const double v = y[2 * i + 1];
+            if (locked(i)) {
+                modes[i] = 0;
+            } else if (h == 1 || h == -1) {
+                modes[i] = h;
+            } else if (h != 0 || (-vst <= v && v <= vst)) {
+                cand[i] = true;
+            } else {
+                modes[i] = v > 0.0 ? 1 : -1;
+            }
+        }
+        if (!(cand[0] || cand[1])) {
+            return Mode{modes[0], modes[1]};
+        }
+        const double orig[2] = {y[1], y[3]};
+        if (cand[0]) y[1] = 0.0;
+        if (cand[1]) y[3] = 0.0;
+        for (int pass = 0; pass < 2; ++pass) {
+            double forces[2];
+            hold(y, mode_args(ux, ul, modes[0], modes[1]), forces[0], forces[1]);
+            int best = -1;
+            int best_d = 0;
+            double best_excess = 0.0;
+            for (int i = 0; i < 2; ++i) {
+                if (!cand[i]) continue;
+                const double pos = pos_level(i), neg = neg_level(i);
+                const double f = forces[i];
+                // Python's hint // 2: the direction it came to rest from (+-2), else 0
+                const int banned = hint[i] == 2 ? 1 : hint[i] == -2 ? -1 : 0;
+                int d;
+                double excess;
+                if (f > pos && banned != 1) {
+                    d = 1;
+                    excess = (f - pos) / p_.inertia[i];
+                } else if (f < -neg && banned != -1) {
+                    d = -1;
+                    excess = (-neg - f) / p_.inertia[i];
+                } else {
+                    continue;
+                }
+                if (excess > best_excess) {
+                    best = i;
+                    best_excess = excess;
+                    best_d = d;
+                }
+            }
+            if (best < 0) break;
+            modes[best] = best_d;
+            cand[best] = false;
+            if (orig[best] * best_d > 0.0) {
+                y[2 * best + 1] = orig[best];
+            }
+        }
+        return Mode{modes[0], modes[1]};
+    }
+
+    struct Event {
+        int kind;  // 0 stops (m v), 1 breaks positive, 2 breaks negative
+        int axis;
+        int hint;
+        int m;
+    };
+
+    // StickSlip.events, in the same order; returns the count (<= 4)
+    int events(const Mode& mode, Event* out) const
+    {
+        int k = 0;
+        const int ms[2] = {mode.mx, mode.ml};
+        for (int i = 0; i < 2; ++i) {
+            const int m = ms[i];
+            if (m != 0) {
+                out[k++] = Event{0, i, 2 * m, m};
+            } else if (!locked(i)) {
+                out[k++] = Event{1, i, 1, 0};
+                out[k++] = Event{2, i, -1, 0};
+            }
+        }
+        return k;
+    }
+
+    double event_value(const Event& e, const double* y, const Args& a) const
+    {
+        if (e.kind == 0) {
+            return static_cast<double>(e.m) * y[2 * e.axis + 1];
+        }
+        double h[2];
+        hold(y, a, h[0], h[1]);
+        return e.kind == 1 ? pos_level(e.axis) - h[e.axis] : neg_level(e.axis) + h[e.axis];
+    }
+
+    // StickSlip._fired
+    bool fired(const double* y1, const Mode& m, const Args& a) const
+    {
+        if ((m.mx != 0 && static_cast<double>(m.mx) * y1[1] < 0.0) ||
+            (m.ml != 0 && static_cast<double>(m.ml) * y1[3] < 0.0)) {
+            return true;
+        }
+        const bool sx = m.mx == 0 && !locked(0);
+        const bool sl = m.ml == 0 && !locked(1);
+        if (sx || sl) {
+            double hx, hl;
+            hold(y1, a, hx, hl);
+            if (sx && !(-neg_level(0) <= hx && hx <= pos_level(0))) return true;
+            if (sl && !(-neg_level(1) <= hl && hl <= pos_level(1))) return true;
+        }
+        return false;
+    }
+
+    // integrators.rk4_locate
+    double locate(const double* y, double h, const Args& a, const Event& e, double g0,
+                  double g1, const double* y1, double gtol, double ttol, double* y_out) const
+    {
+        double lo = 0.0, flo = g0, hi = h, fhi = g1;
+        double yb[6], yc[6];
+        for (int i = 0; i < 6; ++i) yb[i] = y1[i];
+        int side = 0;
+        for (int it = 0; it < 60; ++it) {
+            if (hi - lo <= ttol) break;
+            double c = (lo * fhi - hi * flo) / (fhi - flo);
+            if (!(lo < c && c < hi)) c = 0.5 * (lo + hi);
+            rk4_mode(y, c, a, yc);
+            const double fc = event_value(e, yc, a);
+            if (std::fabs(fc) <= gtol) {
+                for (int i = 0; i < 6; ++i) y_out[i] = yc[i];
+                return c;
+            }
+            if (fc < 0.0) {
+                hi = c;
+                fhi = fc;
+                for (int i = 0; i < 6; ++i) yb[i] = yc[i];
+                if (side == -1) flo *= 0.5;
+                side = -1;
+            } else {
+                lo = c;
+                flo = fc;
+                if (side == 1) fhi *= 0.5;
+                side = 1;
+            }
+        }
+        for (int i = 0; i < 6; ++i) y_out[i] = yb[i];
+        return hi;
+    }
+
+    // StickSlip.advance_rk4 (y in place)
+    void advance_rk4(double* y, double h, int n, double ux, double ul) const
+    {
+        int hints[2] = {0, 0};
+        const double ttol = 1e-9 * h;
+        bool have_mode = false;
+        Mode mode{0, 0};
+        int mx = 0, ml = 0;
+        double y1[6], ybest[6], ye[6];
+        Event evs[4];
+        for (int sub = 0; sub < n; ++sub) {
+            double left = h;
+            bool finished = false;
+            for (int k = 0; k < kMaxEvents; ++k) {
+                if (!have_mode) {
+                    mode = classify(y, ux, ul, hints);
+                    have_mode = true;
+                    hints[0] = hints[1] = 0;
+                }
+                mx = mode.mx;
+                ml = mode.ml;
+                const Args a = mode_args(ux, ul, mx, ml);
+                rk4_mode(y, left, a, y1);
+                if (!fired(y1, mode, a)) {
+                    for (int i = 0; i < 6; ++i) y[i] = y1[i];
+                    finished = true;
+                    break;
+                }
+                have_mode = false;
+                double tau = left;
+                for (int i = 0; i < 6; ++i) ybest[i] = y1[i];
+                int which_axis = -1, which_hint = 0;
+                const int ne = events(mode, evs);
+                for (int q = 0; q < ne; ++q) {
+                    const Event& e = evs[q];
+                    const double g1 = event_value(e, y1, a);
+                    if (g1 >= 0.0) continue;
+                    const double gtol = (e.hint == 2 || e.hint == -2) ? 1e-13
+                                                                      : 1e-12 * pos_level(e.axis);
+                    const double gy = event_value(e, y, a);
+                    const double g0 = (0.0 > gy) ? 0.0 : gy;  // Python max(g(y), 0.0)
+                    const double t_e = locate(y, left, a, e, g0, g1, y1, gtol, ttol, ye);
+                    if (which_axis < 0 || t_e < tau) {
+                        tau = t_e;
+                        for (int i = 0; i < 6; ++i) ybest[i] = ye[i];
+                        which_axis = e.axis;
+                        which_hint = e.hint;
+                    }
+                }
+                for (int i = 0; i < 6; ++i) y[i] = ybest[i];
+                if (which_axis >= 0) {  // StickSlip._switch
+                    if (which_hint == 2 || which_hint == -2) y[2 * which_axis + 1] = 0.0;
+                    hints[which_axis] = which_hint;
+                }
+                left -= tau;
+                if (left <= ttol) {
+                    finished = true;
+                    break;
+                }
+            }
+            if (!finished) {  // too many switches: finish the substep in the last mode
+                rk4_mode(y, left, mode_args(ux, ul, mx, ml), y1);
+                for (int i = 0; i < 6; ++i) y[i] = y1[i];
+            }
+        }
+    }
+};
+
+}  // namespace crane_servo_sim
+
+#endif
