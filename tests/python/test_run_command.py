@@ -38,7 +38,7 @@ def test_run_three_moves_from_a_swing_with_a_heavier_load(tmp_path, capsys):
                  str(EXAMPLES / "scenario_three_moves.toml"), "--out", str(out),
                  "--no-plots"]) == 0
     printed = capsys.readouterr().out
-    assert "final_error_x" in printed and "includes the initial 2 deg" in printed
+    assert "final_error_x" in printed and "starts with a 2 deg swing" in printed
     summary = json.loads((out / "summary.json").read_text())
     trips = summary["swing_control"]["trips"]
     assert len(trips) == 3 and summary["swing_control"]["plant_crane"]["mass"] == 1.68
@@ -60,6 +60,21 @@ def test_run_three_moves_from_a_swing_with_a_heavier_load(tmp_path, capsys):
     dwell = trace.rows((trace["trip"] == 1) & (trace["j"] >= n_trip))
     assert len(dwell) == 100 and len(trace) == 3 * n_trip + 200
     assert np.max(np.abs(dwell["x"] - 0.45)) < 3 * 2 * math.pi * 0.0375 / 4096
+
+
+def test_controller_option_runs_the_named_controller(tmp_path, capsys):
+    """``--controller enhanced`` runs the enhanced mode (its residual swing after t_f is below
+    one theta count, 0.088 deg, where the paper's law leaves 0.13-0.24 deg), in one run named
+    after it; ``paper`` is the default."""
+    out = tmp_path / "enh"
+    assert main(["paper", "--controller", "enhanced", "--out", str(out), "--no-plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "enhanced" in summary and "swing_control" not in summary
+    assert max(t["residual_swing_deg"] for t in summary["enhanced"]["trips"]) < 0.088
+    with pytest.raises(SystemExit):  # argparse refuses an unknown name before anything runs
+        main(["run", "--crane", "c.toml", "--scenario", "s.toml", "--controller", "nope",
+              "--out", str(tmp_path / "x")])
+    assert not (tmp_path / "x").exists()
 
 
 def test_a_refused_scenario_writes_nothing(tmp_path, capsys):

@@ -344,8 +344,8 @@ def describe(result: FileRun) -> list[str]:
             lines += [f"  {c['name']:<15} {c['worst']:9.4g} <= {c['limit']:<5g} (trip "
                       f"{c['worst_trip']}) {'ok' if c['ok'] else 'NOT met'}" for c in checks]
             if any(c["name"] == "swing" for c in checks) and result.scenario.initial.theta:
-                lines.append(f"  (the swing of trip 1 includes the initial "
-                             f"{math.degrees(result.scenario.initial.theta):g} deg)")
+                lines.append(f"  (trip 1 starts with a {math.degrees(result.scenario.initial.theta):g}"
+                             f" deg swing: its swing may not grow beyond it)")
         if name in result.stopped:
             lines.append(f"{name}: {result.stopped[name]}")
     return lines
