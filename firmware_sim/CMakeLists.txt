@@ -46,6 +46,7 @@ set(CRANE_SERVO_INCLUDE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../include" CACHE PATH
     "Directory holding crane_servo/*.hpp")
 set(CRANE_SERVO_FW_LIVE_TICKS 0 CACHE STRING "Live mode: stop after N ticks (0 = run until a fault)")
 set(CRANE_SERVO_FW_DWELL_TICKS 100 CACHE STRING "Live mode: ticks between the moves of the move table")
+option(CRANE_SERVO_FW_ENHANCED "Build the controller's enhanced mode in (off: the paper's law only, less flash and RAM)" OFF)
 option(CRANE_SERVO_FW_HIL_ALWAYS "Cortex-M: HIL mode at boot without the semihosting argument --hil (a board without a debugger)" OFF)
 
 if(CRANE_SERVO_BOARD STREQUAL "posix")
@@ -97,6 +98,9 @@ string(TOUPPER "${CRANE_SERVO_SCALAR}" _scalar_uc)
 set(_fw_defs CRANE_SERVO_FW_SCALAR_${_scalar_uc} EIGEN_NO_DEBUG EIGEN_NO_MALLOC
     EIGEN_DONT_VECTORIZE NDEBUG CRANE_SERVO_FW_LIVE_TICKS=${CRANE_SERVO_FW_LIVE_TICKS}
     CRANE_SERVO_FW_DWELL_TICKS=${CRANE_SERVO_FW_DWELL_TICKS}u)
+if(NOT CRANE_SERVO_FW_ENHANCED)
+  list(APPEND _fw_defs CRANE_SERVO_ENHANCED_MODE=0)
+endif()
 if(CRANE_SERVO_FW_HIL_ALWAYS)
   list(APPEND _fw_defs CRANE_SERVO_FW_HIL_ALWAYS=1 CRANE_SERVO_FW_HIL_LOG=0)
 endif()

@@ -191,8 +191,8 @@ constexpr const char* message(ConfigStatus status)
     case ConfigStatus::kCorrectionMode:
         return "correction must be paper or smooth; smooth needs n_correction >= 8";
     case ConfigStatus::kEnhancedMode:
-        return "mode must be paper or enhanced; enhanced needs correction = smooth and a "
-               "floating-point scalar";
+        return "mode must be paper or enhanced; enhanced needs correction = smooth, a "
+               "floating-point scalar and a build with CRANE_SERVO_ENHANCED_MODE";
     case ConfigStatus::kEnhancedGains:
         return "enhanced: dist_max must be > 0 and the augmented observers' eigenvalues "
                "strictly inside the unit circle";
@@ -254,12 +254,20 @@ constexpr bool enhanced_is_finite(const EnhancedConfig<S>& e)
     return true;
 }
 
+// The enhanced mode can be compiled out (-DCRANE_SERVO_ENHANCED_MODE=0): a paper-only build
+// (the paper's firmware images) then carries none of its code or state and refuses the mode.
+#ifndef CRANE_SERVO_ENHANCED_MODE
+#define CRANE_SERVO_ENHANCED_MODE 1
+#endif
+inline constexpr bool kEnhancedModeBuilt = CRANE_SERVO_ENHANCED_MODE != 0;
+
 // The enhanced mode's rules (docs/enhanced_mode.md "Configuration").
 template <typename S>
 constexpr ConfigStatus validate_enhanced(const Config<S>& c)
 {
     if (c.mode == ControllerMode::kPaper) return ConfigStatus::kOk;
-    if (c.mode != ControllerMode::kEnhanced || c.correction != CorrectionMode::kSmooth) {
+    if (!kEnhancedModeBuilt || c.mode != ControllerMode::kEnhanced ||
+        c.correction != CorrectionMode::kSmooth) {
         return ConfigStatus::kEnhancedMode;
     }
     const EnhancedConfig<S>& e = c.enhanced;

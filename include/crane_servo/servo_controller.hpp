@@ -72,7 +72,7 @@ public:
         reference_.configure(config.ts, enhanced_ ? CorrectionMode::kPaper : config.correction,
                              static_cast<const SmoothConstants<S>&>(d));
         if (enhanced_) {
-            if constexpr (kIeee) {
+            if constexpr (kWithEnhanced) {
                 const EnhancedConfig<S>& e = config.enhanced;
                 observer_.configure({a, b, bd, pair(e.travel_l_pos, e.hoist_l_pos),
                                      pair(e.travel_l_vel, e.hoist_l_vel)},
@@ -126,7 +126,7 @@ public:
         reference_.reset(position);
         observer_.reset(position);
         swing_.reset();
-        if constexpr (kIeee) {
+        if constexpr (kWithEnhanced) {
             swing_observer_.reset();
             d_hat_ = Axes<Force>::Zero();
             plan_.follow(x0, num::zero<Velocity>());
@@ -143,7 +143,7 @@ public:
         const Status ready = readiness();
         if (ready != Status::kOk) return ready;
         const Status started = reference_.start(Axes<Position>(x_target, l_target), zone);
-        if constexpr (kIeee) {
+        if constexpr (kWithEnhanced) {
             if (started == Status::kOk && enhanced_) {
                 const AxesState<S>& r = reference_.state();
                 plan_.start(reference_.sequencer().travel_profile(), r.position(kTravel),
@@ -231,7 +231,7 @@ private:
     template <typename Source>
     Status run(Source& source, Position y_x, Position y_l, Angle y_theta, Axes<Voltage>& u)
     {
-        if constexpr (kIeee) {
+        if constexpr (kWithEnhanced) {
             if (enhanced_) return run_enhanced(source, y_x, y_l, y_theta, u);
         }
         num::take_saturation<Voltage>();  // fixed point: this step reports its own clamps
@@ -500,22 +500,23 @@ private:
         return u;
     }
 
-    static constexpr bool kIeee = !num::fixed_v<typename N::Position>;
+    // IEEE scalars only (fixed point refuses the mode), and only when built with it.
+    static constexpr bool kWithEnhanced =
+        !num::fixed_v<typename N::Position> && detail::kEnhancedModeBuilt;
     using R = typename N::Real;
-    // The enhanced mode's state: IEEE scalars only (fixed point refuses the mode), so a
-    // fixed-point controller carries none of it.
+    // The enhanced mode's state: a fixed-point or paper-only controller carries none of it.
     struct Nothing {};
     template <typename T>
-    using IeeeOnly = std::conditional_t<kIeee, T, Nothing>;
+    using EnhancedOnly = std::conditional_t<kWithEnhanced, T, Nothing>;
 
     LspbReference<S> reference_{};
     Observer<S> observer_{};
-    IeeeOnly<EnhancedConfig<S>> enhanced_config_{};
-    IeeeOnly<SwingObserver<R>> swing_observer_{};
-    IeeeOnly<ShapedPlan<R>> plan_{};
-    IeeeOnly<Axes<Force>> d_hat_{};
-    IeeeOnly<R> gravity_{};
-    IeeeOnly<R> inv_gravity_{};
+    EnhancedOnly<EnhancedConfig<S>> enhanced_config_{};
+    EnhancedOnly<SwingObserver<R>> swing_observer_{};
+    EnhancedOnly<ShapedPlan<R>> plan_{};
+    EnhancedOnly<Axes<Force>> d_hat_{};
+    EnhancedOnly<R> gravity_{};
+    EnhancedOnly<R> inv_gravity_{};
     bool enhanced_{false};
     ComputedDisturbance<S> disturbance_{};
     Feedforward<S> feedforward_{};

@@ -56,6 +56,10 @@ def _budget(args: argparse.Namespace) -> int:
     images = build_images(names, args.build_root, prefix=args.prefix)
     stream = pil.paper_stream()
     rows = budget.budget_table(images, stream)
+    if args.enhanced:  # the enhanced mode's M4F image (issue 12's <= 700 instructions)
+        from ..target.enhanced import build_enhanced_image, enhanced_budget
+
+        rows.append(enhanced_budget(build_enhanced_image(build_root=args.build_root)))
     print(f"budget: {stream.y.shape[0]} controller steps per image under qemu-system-arm "
           f"-icount shift=0 (instructions counted by the firmware: SysTick, calibrated); "
           f"sizes by arm-none-eabi-size, flash = text + data, RAM = data + bss; controller = "
@@ -89,4 +93,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         else:
             p.add_argument("--check", action="store_true",
                            help="exit 1 if a target is missed")
+            p.add_argument("--enhanced", action="store_true",
+                           help="also the M4F image with the enhanced mode (target 700)")
         p.set_defaults(func=func)

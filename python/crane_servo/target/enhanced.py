@@ -24,7 +24,7 @@ __all__ = ["ENHANCED_IMAGES", "build_enhanced_image", "enhanced_budget"]
 ENHANCED_IMAGES: dict[str, ImageSpec] = {
     "an386-float-enhanced": dataclasses.replace(
         IMAGES["an386-float"], name="an386-float-enhanced",
-        core="Cortex-M4F, hard float, enhanced mode", insn_target=700),
+        core="Cortex-M4F, hard float, enhanced mode", insn_target=700, enhanced=True),
 }
 
 

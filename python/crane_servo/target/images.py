@@ -43,6 +43,9 @@ class ImageSpec:
         Human-readable core and number format.
     insn_target : int or None
         Budget: instructions per controller step it must stay within (None: no target).
+    enhanced : bool
+        Built with the controller's enhanced mode (``CRANE_SERVO_FW_ENHANCED``); the paper's
+        images leave it out.
     """
 
     name: str
@@ -51,6 +54,7 @@ class ImageSpec:
     toolchain: str | None
     core: str
     insn_target: int | None = None
+    enhanced: bool = False
 
     @property
     def machine(self) -> str | None:
@@ -140,6 +144,7 @@ def build_image(spec: ImageSpec | str, build_dir: str | Path | None = None,
         cmd.append(f"-DCMAKE_TOOLCHAIN_FILE={root / 'cmake' / spec.toolchain}")
     if gains_header:
         cmd.append(f"-DCRANE_SERVO_GAINS_HEADER={Path(gains_header).resolve()}")
+    cmd.append(f"-DCRANE_SERVO_FW_ENHANCED={'ON' if spec.enhanced else 'OFF'}")
     steps = [cmd, [require_tool("cmake"), "--build", str(bdir), "-j",
                    str(jobs or os.cpu_count() or 2)]]
     for step in steps:
