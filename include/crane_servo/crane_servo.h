@@ -34,7 +34,7 @@ extern "C" {
 
 /* cffi:begin */
 typedef enum cs_status {
-    CS_OK = 0,
+    CS_OK = 0,              /* success */
     CS_ERR_NULL = 1,        /* a required pointer was NULL */
     CS_ERR_STORAGE = 2,     /* storage too small or misaligned */
     CS_ERR_CONFIG = 3,      /* configuration refused (see cs_last_error) */
@@ -147,13 +147,13 @@ typedef struct cs_config_d {
     double gravity;             /* [m/s^2] */
     double k_theta;             /* swing damping gain [m/s] */
     double rope_min;            /* valid rope length range [m] */
-    double rope_max;
+    double rope_max;            /* (its upper end) */
     double swing_limit;         /* fault when |theta| >= this [rad], <= pi/2 */
     uint32_t n_final;           /* t_f in samples */
     uint32_t n_correction;      /* t_p in samples (even) */
     int32_t enforce_passivity;  /* 1: refuse k_theta < 1.5 * hoist.speed_max */
-    cs_axis_config_d travel;
-    cs_axis_config_d hoist;
+    cs_axis_config_d travel;    /* trolley travel x */
+    cs_axis_config_d hoist;     /* rope length l */
     int32_t correction;         /* cs_correction (0, the zero-initialised value: the paper's) */
     int32_t mode;               /* cs_mode (0: the paper's) */
     cs_enhanced_d enhanced;     /* gains of CS_MODE_ENHANCED */
@@ -264,6 +264,7 @@ CS_API const char* cs_status_name(int status);
 /* Alignment that controller storage must have (bytes). */
 CS_API size_t cs_storage_align(void);
 
+/* Bytes of storage a controller needs (_d; _f and _q likewise). */
 CS_API size_t cs_storage_size_d(void);
 /* Validate `config` and build a controller in `storage`; *out points into storage (NULL on
  * failure). CS_ERR_STORAGE if size < cs_storage_size_d() or storage is not aligned to
@@ -343,6 +344,7 @@ CS_API cs_status cs_step_with_reference_q(cs_controller_q* ctl, const cs_referen
 /* Saturation events of the fixed-point arithmetic since the last reset (process-wide, not
  * thread-safe; sticky at UINT32_MAX). 0 after a run means no intermediate saturated. */
 CS_API uint32_t cs_fixed_saturations(void);
+/* Set that count to 0. */
 CS_API void cs_fixed_saturations_reset(void);
 
 /* Batch step (src/crane_servo_c_batch.cpp): one cs_step_* per element over caller-owned

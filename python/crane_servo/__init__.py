@@ -9,6 +9,7 @@ the nonlinear crane (:mod:`crane_servo.sim.plant`) and reproduce the paper's exp
 from .controller.config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
 from .errors import ConfigError, CraneServoError, DesignError, LibraryError
 
+#: The package version.
 __version__ = "0.1.0"
 
 __all__ = [

@@ -5,7 +5,7 @@
 
     ctl = build_controller("zvd", gains, Scenario("trip"), backend="python")
 
-=================  ===========================================================================
+================== ===========================================================================
 ``paper``          the paper's controller, the scenario's swing gain and correction
 ``paper-no-swing`` the same with ``k_theta = 0``
 ``zv``, ``zvd``    ZV / ZVD shaped travel reference on the paper's tracking loop, shaper
@@ -18,7 +18,7 @@
                    (:mod:`crane_servo.controller.baselines.pid`)
 ``enhanced``       the paper's controller in its enhanced mode
                    (:func:`crane_servo.design.enhanced.enhance`)
-=================  ===========================================================================
+================== ===========================================================================
 
 Every controller runs on both backends; the baselines' library backend runs their C++ parts
 (``include/crane_servo/baselines/``: the shaped profile on the paper's C++ servo core, the

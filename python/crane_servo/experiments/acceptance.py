@@ -71,6 +71,7 @@ class CriterionResult:
                 f"{'ok' if self.ok else 'FAILED'}  [{c.text}]")
 
 
+#: The paper's acceptance rules (the module's docstring gives the numbers and their reading).
 PAPER_CRITERIA: tuple[Criterion, ...] = (
     Criterion("voltage", ("max_abs_voltage_x_v", "max_abs_voltage_l_v"), 24.0,
               "|u| within the 24 V limit (V)"),

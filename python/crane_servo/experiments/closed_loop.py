@@ -41,6 +41,8 @@ from .trace import PLANT_COLUMNS, Trace
 __all__ = ["Backend", "Controller", "LoopResult", "Plant", "ProgressFn", "make_controller",
            "run_loop"]
 
+#: Which implementation runs the controller: the C++ library through the C ABI, or the
+#: Python twin.
 Backend = Literal["library", "python"]
 #: ``progress(name, samples_done, samples_total)``, called now and then.
 ProgressFn = Callable[[str, int, int], None]
@@ -58,11 +60,17 @@ class Plant(Protocol):
     """
 
     @property
-    def state(self) -> np.ndarray: ...
+    def state(self) -> np.ndarray:
+        """The true state ``[x, v_x, l, v_l, theta, omega]`` (NaN where it is unknown)."""
+        ...
 
-    def measure(self) -> np.ndarray: ...
+    def measure(self) -> np.ndarray:
+        """Return the measurement ``[y_x, y_l, y_theta]`` [m, m, rad] of this sample."""
+        ...
 
-    def step(self, u: np.ndarray, ts: float) -> Any: ...
+    def step(self, u: np.ndarray, ts: float) -> Any:
+        """Hold the voltages ``u = [u_x, u_l]`` [V] for ``ts`` seconds."""
+        ...
 
 
 class Controller(Protocol):
@@ -73,15 +81,23 @@ class Controller(Protocol):
     ``step_voltages`` is the same step returning only the voltages and the status.
     """
 
-    def reset(self, x0: float, l0: float) -> None: ...
+    def reset(self, x0: float, l0: float) -> None:
+        """Start at travel position ``x0`` [m] and rope length ``l0`` [m], at rest."""
+        ...
 
-    def start_move(self, x_target: float, l_target: float, zone: HoistZone = ...) -> None: ...
+    def start_move(self, x_target: float, l_target: float, zone: HoistZone = ...) -> None:
+        """Plan a trip to ``(x_target, l_target)`` [m] with the hoist in ``zone``."""
+        ...
 
     def step(self, y_x: float, y_l: float,
-             y_theta: float) -> tuple[np.ndarray, Mapping[str, Any]]: ...
+             y_theta: float) -> tuple[np.ndarray, Mapping[str, Any]]:
+        """One sample: return the voltages ``[u_x, u_l]`` [V] and the step's signals."""
+        ...
 
     def step_voltages(self, y_x: float, y_l: float,
-                      y_theta: float) -> tuple[np.ndarray, Status]: ...
+                      y_theta: float) -> tuple[np.ndarray, Status]:
+        """One sample: return the voltages ``[u_x, u_l]`` [V] and the step's status."""
+        ...
 
 
 def make_controller(config: ControllerConfig, backend: Backend = "library",

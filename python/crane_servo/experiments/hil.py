@@ -7,7 +7,7 @@ plant and the trace are those of an in-process run. Then the same scenario runs 
 with the library in the board's scalar, fed the measurement exactly as the board converts
 the counts (:class:`BoardCounts`), and the two traces are compared
 (:func:`~crane_servo.experiments.compare.compare_traces`): in lockstep the voltages must be
-identical (max |du| = 0).
+identical (max ``|du|`` = 0).
 
 Targets (:data:`TARGETS`): ``host`` (the POSIX firmware over a pty), ``mps2-an386`` (the M4F
 float image) and ``mps2-an385`` (the M3 fixed-point image) under QEMU with the UART on a TCP
@@ -95,15 +95,18 @@ class BoardCounts:
         self.inner, self.codec = controller, codec
 
     def reset(self, x0: float, l0: float) -> None:
+        """Reset at ``(x0, l0)`` [m] rounded to float32, as the Reset frame carries them."""
         x0, l0 = float(np.float32(x0)), float(np.float32(l0))  # as the Reset frame carries
         self.codec.reset(x0, l0)
         self.inner.reset(x0, l0)
 
     def start_move(self, x_target: float, l_target: float,
                    zone: HoistZone = HoistZone.ACCELERATING) -> None:
+        """Start a trip to the targets rounded to float32, as a Move frame carries them."""
         self.inner.start_move(float(np.float32(x_target)), float(np.float32(l_target)), zone)
 
     def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, Any]]:
+        """One step on the measurement as the board sees it; voltages as a Command carries them."""
         u, signals = self.inner.step(*self.codec.board_y(self.codec.counts((y_x, y_l, y_theta))))
         u = _as_sent(u)
         signals["u_x"], signals["u_l"] = float(u[0]), float(u[1])
@@ -111,6 +114,7 @@ class BoardCounts:
 
     def step_voltages(self, y_x: float, y_l: float,
                       y_theta: float) -> tuple[np.ndarray, Status]:
+        """:meth:`step` returning only the voltages and the status."""
         u, status = self.inner.step_voltages(
             *self.codec.board_y(self.codec.counts((y_x, y_l, y_theta))))
         return _as_sent(u), status

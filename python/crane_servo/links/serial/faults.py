@@ -32,6 +32,7 @@ from .transport import SerialLike
 
 __all__ = ["FaultRates", "FaultEvent", "FaultyPort", "CutPort", "Direction", "frame_type"]
 
+#: Which way a fault acts: host to board (``"out"``), board to host (``"in"``), or both.
 Direction = Literal["out", "in", "both"]
 
 
@@ -204,6 +205,7 @@ class FaultyPort:
     # pyserial's attribute, forwarded so the link can read it
     @property
     def timeout(self) -> float | None:
+        """Read timeout of the wrapped port [s] (None: block)."""
         return self.port.timeout
 
     @timeout.setter
@@ -215,6 +217,7 @@ class FaultyPort:
         return dict(Counter(f"{e.direction}.{e.kind}" for e in self.events))
 
     def write(self, data: bytes) -> int:
+        """Send ``data``; return the number of bytes taken."""
         now = time.perf_counter()
         self._out.feed(bytes(data), now)
         self._drain_out()
@@ -236,10 +239,12 @@ class FaultyPort:
 
     @property
     def in_waiting(self) -> int:
+        """Bytes received and not yet read."""
         self._pull()
         return len(self._in.out)
 
     def read(self, size: int = 1) -> bytes:
+        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
         self._pull()
         if not self._in.out:
             # block (up to the port's timeout) for more bytes, as pyserial would
@@ -253,10 +258,12 @@ class FaultyPort:
         return data
 
     def flush(self) -> None:
+        """Wait until what was written has been sent."""
         self._drain_out()
         self.port.flush()
 
     def close(self) -> None:
+        """Close the port."""
         self.port.close()
 
 
@@ -302,6 +309,7 @@ class CutPort:
 
     @property
     def timeout(self) -> float | None:
+        """Read timeout of the wrapped port [s] (None: block)."""
         return self.port.timeout
 
     @timeout.setter
@@ -321,6 +329,7 @@ class CutPort:
             self.cut_at = time.perf_counter()
 
     def write(self, data: bytes) -> int:
+        """Send ``data``; return the number of bytes taken."""
         data = bytes(data)
         if self.is_cut and self.direction != "in":
             return len(data)
@@ -344,12 +353,14 @@ class CutPort:
 
     @property
     def in_waiting(self) -> int:
+        """Bytes received and not yet read."""
         if self.is_cut and self.direction != "out":
             self.port.read(self.port.in_waiting)  # what arrives is lost on the cut cable
             return 0
         return self.port.in_waiting
 
     def read(self, size: int = 1) -> bytes:
+        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
         if self.is_cut and self.direction != "out":
             timeout = self.port.timeout
             if timeout:
@@ -358,7 +369,9 @@ class CutPort:
         return self.port.read(size)
 
     def flush(self) -> None:
+        """Wait until what was written has been sent."""
         self.port.flush()
 
     def close(self) -> None:
+        """Close the port."""
         self.port.close()

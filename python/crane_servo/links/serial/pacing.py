@@ -190,6 +190,7 @@ class RealTime:
             self.deadline_misses += 1
 
 
+#: How a run is paced: :class:`Lockstep` or :class:`RealTime`.
 Pacing = Lockstep | RealTime
 
 

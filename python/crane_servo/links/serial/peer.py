@@ -69,14 +69,17 @@ class PeerPort:
     # ------------------------------------------------------------------ port
     @property
     def in_waiting(self) -> int:
+        """Bytes received and not yet read."""
         return len(self._out)
 
     def read(self, size: int = 1) -> bytes:
+        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
         data = bytes(self._out[:size])
         del self._out[:size]
         return data
 
     def write(self, data: bytes) -> int:
+        """Send ``data``; return the number of bytes taken."""
         for frame in self._reader.feed(bytes(data)):
             self._handle(frame.seq, frame.message)
         return len(data)
@@ -85,6 +88,7 @@ class PeerPort:
         """Nothing is buffered on the way out."""
 
     def close(self) -> None:
+        """Close the port."""
         self.closed = True
 
     # ------------------------------------------------------------------ board

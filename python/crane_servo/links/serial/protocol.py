@@ -27,12 +27,16 @@ __all__ = [
     "decode_raw", "encode_frame", "encode_raw",
 ]
 
+#: The protocol version every frame carries (docs/serial_protocol.md).
 PROTOCOL_VERSION = 1
 HEADER_SIZE = 4
 CRC_SIZE = 4
+#: Largest payload of any message type [bytes].
 MAX_PAYLOAD = 48
 MIN_RAW_FRAME = HEADER_SIZE + CRC_SIZE
+#: Largest raw frame (header, payload, CRC) [bytes].
 MAX_RAW_FRAME = HEADER_SIZE + MAX_PAYLOAD + CRC_SIZE  # 56
+#: Largest frame on the wire, COBS-encoded with its delimiter [bytes].
 MAX_ENCODED_FRAME = MAX_RAW_FRAME + 1 + 1  # COBS (+1 below 254 bytes) and the delimiter
 #: An encoded frame longer than this is dropped unread (no valid frame comes near it).
 _MAX_BUFFER = 2 * MAX_ENCODED_FRAME
@@ -70,7 +74,7 @@ def crc32c(data: bytes) -> int:
 
 
 class MsgType(enum.IntEnum):
-    """Message types: 0x0_ host to board, 0x8_ board to host."""
+    """Message types: ``0x0_`` host to board, ``0x8_`` board to host."""
 
     HELLO_REQUEST = 0x01
     RESET = 0x02
@@ -351,6 +355,7 @@ class Telemetry:
         return None if any(reserved) else cls(reason, *words)
 
 
+#: Any message of the protocol.
 Message = Union[HelloRequest, TelemetryRequest, HelloReply, Reset, StartMove, Measurement, Ack,
                 Command, Telemetry]
 
