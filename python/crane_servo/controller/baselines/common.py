@@ -6,10 +6,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..config import TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, Fault, Flag, Phase
+import numpy as np
+
+from ...errors import CraneServoError
+from ..config import (TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase,
+                      Status)
 from ..twin import FRICTION_DEADBAND, SIGNAL_NAMES
 
-__all__ = ["signals_dict", "measurement_faults", "PaperAxis", "state_flags"]
+__all__ = ["signals_dict", "measurement_faults", "MovingController", "PaperAxis", "state_flags"]
 
 
 def signals_dict(**values: Any) -> dict[str, Any]:
@@ -47,6 +51,32 @@ def measurement_faults(config: ControllerConfig, y_x: float, y_l: float, y_theta
     if math.isfinite(y_x) and not abs(y_x) <= TRAVEL_LIMIT_M:
         faults |= Fault.TRAVEL_POSITION
     return int(faults)
+
+
+class MovingController:
+    """What every baseline does around its own step: moves on its reference (one at a time),
+    and :meth:`step_voltages`. A subclass sets ``_reference`` (a
+    :class:`~crane_servo.controller.baselines.reference.MoveReference`) and ``_status``, and
+    defines :meth:`step`."""
+
+    _reference: Any
+    _status: Status
+
+    def start_move(self, x_target: float, l_target: float,
+                   zone: HoistZone = HoistZone.ACCELERATING) -> None:
+        """Plan a move to ``(x_target, l_target)`` [m] (refused while one runs)."""
+        if self._reference.moving:
+            raise CraneServoError("move in progress")
+        self._reference.start(x_target, l_target, HoistZone(zone))
+
+    def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, Any]]:
+        """One step from the measurement: the voltages and the signals."""
+        raise NotImplementedError
+
+    def step_voltages(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, Status]:
+        """:meth:`step` returning only ``(u, status)``."""
+        u, _ = self.step(y_x, y_l, y_theta)
+        return u, self._status
 
 
 class PaperAxis:

@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from ..config import ControllerConfig, Fault, HoistZone, Status
+from ..config import ControllerConfig, Fault, Status
 from ...design.gains import predictor_kalman_gain
-from ...errors import ConfigError, CraneServoError, DesignError
-from .common import PaperAxis, measurement_faults, signals_dict, state_flags
+from ...errors import ConfigError, DesignError
+from .common import MovingController, PaperAxis, measurement_faults, signals_dict, state_flags
 from .reference import MoveReference
 
 __all__ = ["LqrSettings", "LqrDesign", "travel_swing_model", "design_lqr", "LqrTravel",
@@ -201,7 +201,7 @@ class LqrTravel:
         return u_ff, u_fb, u_raw, u, fric
 
 
-class LqrController:
+class LqrController(MovingController):
     """The LQR baseline as a closed-loop Controller (Python).
 
     Parameters
@@ -242,13 +242,6 @@ class LqrController:
         self._faults = 0
         self._status = Status.OK
 
-    def start_move(self, x_target: float, l_target: float,
-                   zone: HoistZone = HoistZone.ACCELERATING) -> None:
-        """Plan a move (the paper's LSPB on both axes)."""
-        if self._reference.moving:
-            raise CraneServoError("move in progress")
-        self._reference.start(x_target, l_target, HoistZone(zone))
-
     def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, Any]]:
         """One step: LQR on the travel, the paper's loop on the hoist."""
         cfg, hl = self._config, self._hl
@@ -287,8 +280,3 @@ class LqrController:
         self._reference.advance()
         self._status = Status.OK
         return np.array([u_x, u_l]), signals
-
-    def step_voltages(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, Status]:
-        """:meth:`step` returning only ``(u, status)``."""
-        u, _ = self.step(y_x, y_l, y_theta)
-        return u, self._status

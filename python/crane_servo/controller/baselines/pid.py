@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from ..config import AxisConfig, ControllerConfig, Fault, HoistZone, Status
-from ...errors import ConfigError, CraneServoError
-from .common import measurement_faults, signals_dict, state_flags
+from ..config import AxisConfig, ControllerConfig, Fault, Status
+from ...errors import ConfigError
+from .common import MovingController, measurement_faults, signals_dict, state_flags
 from .reference import MoveReference
 
 __all__ = ["PidGains", "design_pid_axis", "PidAxis", "PidController"]
@@ -112,7 +112,7 @@ class PidAxis:
         return u_raw, u
 
 
-class PidController:
+class PidController(MovingController):
     """The PID baseline as a closed-loop Controller (Python).
 
     Parameters
@@ -152,13 +152,6 @@ class PidController:
         self._faults = 0
         self._status = Status.OK
 
-    def start_move(self, x_target: float, l_target: float,
-                   zone: HoistZone = HoistZone.ACCELERATING) -> None:
-        """Plan a move (the paper's LSPB on both axes)."""
-        if self._reference.moving:
-            raise CraneServoError("move in progress")
-        self._reference.start(x_target, l_target, HoistZone(zone))
-
     def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, Any]]:
         """One step of both cascades."""
         y_x, y_l, y_theta = float(y_x), float(y_l), float(y_theta)
@@ -184,8 +177,3 @@ class PidController:
         self._reference.advance()
         self._status = Status.OK
         return np.array([u_x, u_l]), signals
-
-    def step_voltages(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, Status]:
-        """:meth:`step` returning only ``(u, status)``."""
-        u, _ = self.step(y_x, y_l, y_theta)
-        return u, self._status

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ControllerConfig, HoistZone, Status
+from ..config import ControllerConfig, Status
 from ..twin import ReferenceSample, TwinController
-from ...errors import ConfigError, CraneServoError
+from ...errors import ConfigError
+from .common import MovingController
 from .reference import MoveReference
 from .shaping import shaped_travel_acceleration
 
@@ -50,7 +51,7 @@ class _LibraryCore:
         return np.array([self._u[0], self._u[1]]), self.ctl.signals()
 
 
-class ShapedController:
+class ShapedController(MovingController):
     """ZV / ZVD shaped travel reference on the paper's servo loop (a closed-loop Controller).
 
     Parameters
@@ -99,13 +100,6 @@ class ShapedController:
         self._reference.reset(x0, l0)
         self._status = Status.OK
 
-    def start_move(self, x_target: float, l_target: float,
-                   zone: HoistZone = HoistZone.ACCELERATING) -> None:
-        """Plan the shaped move (refused while one runs)."""
-        if self._reference.moving:
-            raise CraneServoError("move in progress")
-        self._reference.start(x_target, l_target, HoistZone(zone))
-
     def step(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, dict[str, Any]]:
         """One step of the servo core on the shaped reference sample."""
         r = self._reference.sample()
@@ -114,8 +108,3 @@ class ShapedController:
         if self._status != Status.FAULT:
             self._reference.advance()
         return u, signals
-
-    def step_voltages(self, y_x: float, y_l: float, y_theta: float) -> tuple[np.ndarray, Status]:
-        """:meth:`step` returning only ``(u, status)``."""
-        u, _ = self.step(y_x, y_l, y_theta)
-        return u, self._status

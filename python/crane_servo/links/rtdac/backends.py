@@ -80,7 +80,30 @@ class Backend(Protocol):
 
 
 # ---------------------------------------------------------------------- memory
-class MemoryBackend:
+class _Datagrams:
+    """Read and write as request/answer datagrams (``_ask``): the memory and UDP backends."""
+
+    counters: LinkCounters
+
+    def _ask(self, payload: bytes) -> bytes:
+        raise NotImplementedError
+
+    def read(self) -> bytes:
+        """Read request -> read frame."""
+        self.counters.reads += 1
+        frame = self._ask(READ_REQUEST)
+        if len(frame) != FRAME_BYTES:
+            raise FrameError("length", f"read frame has {len(frame)} bytes, not {FRAME_BYTES}")
+        return frame
+
+    def write(self, frame: bytes) -> None:
+        """One write frame, acknowledged by the board."""
+        _check_write(frame)
+        self.counters.writes += 1
+        self._ask(bytes(frame))
+
+
+class MemoryBackend(_Datagrams):
     """In-process: ``handle(payload) -> reply`` of a board object (e.g. a SimBoard)."""
 
     name = "memory"
@@ -104,27 +127,13 @@ class MemoryBackend:
             raise TransportError("the board did not answer")
         return reply[SEQ.size:]
 
-    def read(self) -> bytes:
-        """Read request -> read frame."""
-        self.counters.reads += 1
-        frame = self._ask(READ_REQUEST)
-        if len(frame) != FRAME_BYTES:
-            raise FrameError("length", f"read frame has {len(frame)} bytes, not {FRAME_BYTES}")
-        return frame
-
-    def write(self, frame: bytes) -> None:
-        """One write frame."""
-        _check_write(frame)
-        self.counters.writes += 1
-        self._ask(bytes(frame))
-
     def close(self) -> None:
         """Nothing to release."""
         self.is_open = False
 
 
 # ---------------------------------------------------------------------- UDP
-class UdpBackend:
+class UdpBackend(_Datagrams):
     """A board served over UDP (see the module docstring).
 
     Parameters
@@ -192,20 +201,6 @@ class UdpBackend:
         raise TransportError(f"the board at udp {self.address[0]}:{self.address[1]} did not "
                              f"answer ({self.retries + 1} tries, {self.timeout * 1e3:g} ms "
                              f"each)")
-
-    def read(self) -> bytes:
-        """Read request -> read frame."""
-        self.counters.reads += 1
-        frame = self._ask(READ_REQUEST)
-        if len(frame) != FRAME_BYTES:
-            raise FrameError("length", f"read frame has {len(frame)} bytes, not {FRAME_BYTES}")
-        return frame
-
-    def write(self, frame: bytes) -> None:
-        """One write frame, acknowledged by the board."""
-        _check_write(frame)
-        self.counters.writes += 1
-        self._ask(bytes(frame))
 
     def close(self) -> None:
         """Close the socket."""
