@@ -22,18 +22,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
-
 from ..controller.config import CorrectionMode
-from ..controller.registry import CONTROLLERS, DOUBLE_ONLY, backends, build_controller
+from ..controller.registry import CONTROLLERS, DOUBLE_ONLY, backends
 from ..design.gains import Gains
 from ..errors import ConfigError, CraneServoError
 from ..model.trips import Trip, paper_trips
-from ..sim.plant import CranePlant
-from .closed_loop import ProgressFn, run_loop
+from .closed_loop import ProgressFn
 from .controller_metrics import SwingMetrics, swing_metrics
 from .metrics import TripMetrics
-from .paper import Scenario
+from .paper import Scenario, run_scenario
 from .trace import Trace
 
 __all__ = ["ControllerRun", "run_controller", "compare_controllers", "default_scenario",
@@ -89,25 +86,15 @@ def run_controller(name: str, gains: Gains, scenario: Scenario, backend: str = "
         backend, scalar = "python", "double"
     if name in DOUBLE_ONLY:
         scalar = "double"
-    controller = build_controller(name, gains, scenario, backend, scalar)
+    named = dataclasses.replace(scenario, name=name)  # the run (and its progress) by controller
+    run = run_scenario(gains, named, backend, scalar, progress,  # type: ignore[arg-type]
+                       controller=name, trips=trips)
     config = scenario.controller_config(gains)
-    trips = list(trips if trips is not None else scenario.trips or paper_trips(
-        gains.trajectories))
-    start = gains.trajectories
-    theta0, omega0 = scenario.initial_swing
-    initial = np.array([start.travel.start, 0.0, start.hoist.start, 0.0, theta0, omega0])
-    plant = CranePlant(scenario.plant_crane or gains.crane, scenario.plant_options, initial)
-    result = run_loop(plant, controller, trips, ts=config.ts, n_final=config.n_final,
-                      n_correction=config.n_correction,
-                      reset=(float(initial[0]), float(initial[2])), progress=progress,
-                      name=name)
-    trace = result.trace
-    assert trace is not None  # a recording loop
+    trace = run.trace
     count = (scenario.plant_crane or gains.crane).resolution[2]
-    swing = [swing_metrics(t.number, trace.rows(trace["trip"] == t.number), config.ts,
-                           config.n_final, count, config.travel.u_max) for t in trips]
-    faults = int(np.bitwise_or.reduce(trace["faults"].astype(np.int64)))
-    return ControllerRun(name, backend, scalar, trace, result.trips, swing, faults)
+    swing = [swing_metrics(t.trip, trace.rows(trace["trip"] == t.trip), config.ts,
+                           config.n_final, count, config.travel.u_max) for t in run.trips]
+    return ControllerRun(name, backend, scalar, trace, run.trips, swing, run.faults)
 
 
 def compare_controllers(gains: Gains, names: Sequence[str] = CONTROLLERS,

@@ -16,18 +16,19 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
 from ..controller.config import ControllerConfig, CorrectionMode
+from ..controller.registry import build_controller
 from ..design.gains import Gains
 from ..errors import ConfigError
 from ..model.params import CraneParams
 from ..model.trips import Trip, paper_trips
 from ..sim.options import PlantOptions
 from ..sim.plant import CranePlant
-from .closed_loop import Backend, ProgressFn, make_controller, run_loop
+from .closed_loop import Backend, ProgressFn, run_loop
 from .metrics import TripMetrics
 from .trace import Trace
 from ..validation import finite, positive
@@ -118,7 +119,8 @@ class Run:
 
 
 def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
-                 scalar: str = "double", progress: ProgressFn | None = None) -> Run:
+                 scalar: str = "double", progress: ProgressFn | None = None, *,
+                 controller: str = "paper", trips: Sequence[Trip] | None = None) -> Run:
     """Close the loop between a controller and the simulated crane for a scenario.
 
     Parameters
@@ -132,6 +134,11 @@ def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
         :func:`~crane_servo.experiments.closed_loop.make_controller`).
     progress : callable, optional
         Called as ``progress(name, samples_done, samples_total)`` now and then.
+    controller : str
+        A name of :data:`~crane_servo.controller.registry.CONTROLLERS` (default: the paper's
+        controller with the scenario's swing gain and correction).
+    trips : sequence of Trip, optional
+        The moves instead of the scenario's (e.g. the first of its trips).
 
     Returns
     -------
@@ -139,13 +146,14 @@ def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
         The trace (one row per sample) and the metrics of every trip.
     """
     config = scenario.controller_config(gains)
-    trips = list(scenario.trips or paper_trips(gains.trajectories))
-    controller = make_controller(config, backend, scalar)
+    trips = list(trips if trips is not None else scenario.trips or paper_trips(
+        gains.trajectories))
+    ctl = build_controller(controller, gains, scenario, backend, scalar)
     start = gains.trajectories
     theta0, omega0 = scenario.initial_swing
     initial = np.array([start.travel.start, 0.0, start.hoist.start, 0.0, theta0, omega0])
     plant = CranePlant(scenario.plant_crane or gains.crane, scenario.plant_options, initial)
-    result = run_loop(plant, controller, trips, ts=config.ts, n_final=config.n_final,
+    result = run_loop(plant, ctl, trips, ts=config.ts, n_final=config.n_final,
                       n_correction=config.n_correction,
                       reset=(float(initial[0]), float(initial[2])), progress=progress,
                       name=scenario.name)
