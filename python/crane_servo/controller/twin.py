@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -1056,33 +1057,7 @@ class TwinController:
         fd_x, fd_l = self._computed_disturbance(r, u_cx, u_cl, y_l, y_theta, dtheta)
 
         # 5.-7. feedforward, feedback, saturation
-        u_ff_x = self._feedforward(tx, r.v_xrm, u_cx, fd_x)
-        u_ff_l = self._feedforward(hl, r.v_lrm, u_cl, fd_l)
-        u_fb_x = self._feedback(tx, r.x_rm, r.v_xrm)
-        u_fb_l = self._feedback(hl, r.l_rm, r.v_lrm)
-        u_raw_x = u_fb_x + u_ff_x
-        u_raw_l = u_fb_l + u_ff_l
-        u_x = self._saturate(tx, u_raw_x)
-        u_l = self._saturate(hl, u_raw_l)
-
-        flags = _state_flags(r.phase)
-        if u_x != u_raw_x:
-            flags |= _SAT_X
-        if u_l != u_raw_l:
-            flags |= _SAT_L
-        if r.swing_damping:
-            flags |= _DAMPING
-
-        signals = {
-            "sample": r.sample, "phase": int(r.phase), "faults": 0, "flags": flags,
-            "y_x": y_x, "y_l": y_l, "y_theta": y_theta, "dtheta": dtheta,
-            "a_xr": r.a_xr, "a_lr": r.a_lr, "u_cx": u_cx, "u_cl": u_cl,
-            "x_rm": r.x_rm, "v_xrm": r.v_xrm, "l_rm": r.l_rm, "v_lrm": r.v_lrm,
-            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
-            "fd_hat_x": fd_x, "fd_hat_l": fd_l,
-            "u_ff_x": u_ff_x, "u_ff_l": u_ff_l, "u_fb_x": u_fb_x, "u_fb_l": u_fb_l,
-            "u_raw_x": u_raw_x, "u_raw_l": u_raw_l, "u_x": u_x, "u_l": u_l,
-        }
+        u_x, u_l, signals = self._servo_law(r, y_x, y_l, y_theta, dtheta, u_cx, u_cl, fd_x, fd_l)
 
         # 8. observer, fed the applied voltage; 9. reference model (the LSPB source follows
         # an external sample too); 10. bookkeeping
@@ -1140,33 +1115,8 @@ class TwinController:
         fdt_l = fd_l + self._d_hat[1]
 
         # 5.-7. feedforward, feedback, saturation
-        u_ff_x = self._feedforward(tx, r.v_xrm, u_cx, fdt_x)
-        u_ff_l = self._feedforward(hl, r.v_lrm, u_cl, fdt_l)
-        u_fb_x = self._feedback(tx, r.x_rm, r.v_xrm)
-        u_fb_l = self._feedback(hl, r.l_rm, r.v_lrm)
-        u_raw_x = u_fb_x + u_ff_x
-        u_raw_l = u_fb_l + u_ff_l
-        u_x = self._saturate(tx, u_raw_x)
-        u_l = self._saturate(hl, u_raw_l)
-
-        flags = _state_flags(r.phase)
-        if u_x != u_raw_x:
-            flags |= _SAT_X
-        if u_l != u_raw_l:
-            flags |= _SAT_L
-        if r.swing_damping:
-            flags |= _DAMPING
-
-        signals = {
-            "sample": r.sample, "phase": int(r.phase), "faults": 0, "flags": flags,
-            "y_x": y_x, "y_l": y_l, "y_theta": y_theta, "dtheta": omega_hat,
-            "a_xr": r.a_xr, "a_lr": r.a_lr, "u_cx": u_cx, "u_cl": u_cl,
-            "x_rm": r.x_rm, "v_xrm": r.v_xrm, "l_rm": r.l_rm, "v_lrm": r.v_lrm,
-            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
-            "fd_hat_x": fdt_x, "fd_hat_l": fdt_l,
-            "u_ff_x": u_ff_x, "u_ff_l": u_ff_l, "u_fb_x": u_fb_x, "u_fb_l": u_fb_l,
-            "u_raw_x": u_raw_x, "u_raw_l": u_raw_l, "u_x": u_x, "u_l": u_l,
-        }
+        u_x, u_l, signals = self._servo_law(r, y_x, y_l, y_theta, omega_hat, u_cx, u_cl, fdt_x,
+                                            fdt_l)
 
         # 8. augmented observers, fed the applied voltage; 9. reference; 10. swing memory
         self._d_hat[0] = self._disturbance_update(tx, y_x, u_x, fd_x, self._d_hat[0],
@@ -1283,6 +1233,41 @@ class TwinController:
         fd_l = (hl.c * m * (u_cl + s * u_cx - y_l * dtheta * dtheta - g * c)
                 + hl.friction(r.v_lrm + ts * u_cl))
         return fd_x, fd_l
+
+    def _servo_law(self, r: ReferenceSample, y_x: float, y_l: float, y_theta: float, rate: float,
+                   u_cx: float, u_cl: float, fd_x: float,
+                   fd_l: float) -> tuple[float, float, dict[str, Any]]:
+        """Steps 5-7 of both laws: feedforward, feedback, saturation; the applied voltages and
+        the step's signals (``rate``: the swing rate the step used)."""
+        tx, hl = self._tx, self._hl
+        u_ff_x = self._feedforward(tx, r.v_xrm, u_cx, fd_x)
+        u_ff_l = self._feedforward(hl, r.v_lrm, u_cl, fd_l)
+        u_fb_x = self._feedback(tx, r.x_rm, r.v_xrm)
+        u_fb_l = self._feedback(hl, r.l_rm, r.v_lrm)
+        u_raw_x = u_fb_x + u_ff_x
+        u_raw_l = u_fb_l + u_ff_l
+        u_x = self._saturate(tx, u_raw_x)
+        u_l = self._saturate(hl, u_raw_l)
+
+        flags = _state_flags(r.phase)
+        if u_x != u_raw_x:
+            flags |= _SAT_X
+        if u_l != u_raw_l:
+            flags |= _SAT_L
+        if r.swing_damping:
+            flags |= _DAMPING
+
+        signals = {
+            "sample": r.sample, "phase": int(r.phase), "faults": 0, "flags": flags,
+            "y_x": y_x, "y_l": y_l, "y_theta": y_theta, "dtheta": rate,
+            "a_xr": r.a_xr, "a_lr": r.a_lr, "u_cx": u_cx, "u_cl": u_cl,
+            "x_rm": r.x_rm, "v_xrm": r.v_xrm, "l_rm": r.l_rm, "v_lrm": r.v_lrm,
+            "xhat_x": tx.p_hat, "xhat_vx": tx.v_hat, "xhat_l": hl.p_hat, "xhat_vl": hl.v_hat,
+            "fd_hat_x": fd_x, "fd_hat_l": fd_l,
+            "u_ff_x": u_ff_x, "u_ff_l": u_ff_l, "u_fb_x": u_fb_x, "u_fb_l": u_fb_l,
+            "u_raw_x": u_raw_x, "u_raw_l": u_raw_l, "u_x": u_x, "u_l": u_l,
+        }
+        return u_x, u_l, signals
 
     @staticmethod
     def _feedforward(axis: _Axis, v_rm: float, u_c: float, fd: float) -> float:
