@@ -266,10 +266,31 @@ private:
             disturbance_.update(u_c, {y_l, sin_theta, cos_theta, dtheta}, v_ref);
 
         // Steps 5-7: feedforward (eq 19), feedback (eq 13), saturation.
-        Axes<Voltage> u_applied;
-        if (!servo_law(r, y, dtheta, u_c, fd, flags, u_applied)) {
+        const Axes<Voltage> u_ff = feedforward_.update(reference.velocity, u_c, fd);
+        const Axes<Voltage> u_fb = feedback_.update(reference, observer_.state());
+        const Axes<Voltage> u_raw = u_fb + u_ff;
+        // Only reachable with absurd finite inputs (overflow); keeps NaN out of the state.
+        if (!num::isfinite(u_raw(kTravel)) || !num::isfinite(u_raw(kHoist))) {
             return fail(fault::kNonFinite, y, source.held());
         }
+        const Axes<Voltage> u_applied = saturate(u_raw, flags);
+
+        Signals<S>& s = signals_;
+        s.sample = r.sample;
+        s.phase = r.phase;
+        s.faults = 0U;
+        s.flags = flags;
+        s.y = y;
+        s.dtheta = dtheta;
+        s.reference = reference;
+        s.estimate = observer_.state();
+        s.a_r = a_r;
+        s.u_c = u_c;
+        s.fd_hat = fd;
+        s.u_ff = u_ff;
+        s.u_fb = u_fb;
+        s.u_raw = u_raw;
+        s.u = u_applied;
 
         // Steps 8-10: observer fed the applied voltage, reference source, swing memory.
         observer_.update(Axes<Position>(y_x, y_l), u_applied, fd);
@@ -346,10 +367,30 @@ private:
         const Axes<Force> fd_total = fd + d_hat_;
 
         // Steps 5-7: feedforward, feedback, saturation.
-        Axes<Voltage> u_applied;
-        if (!servo_law(r, y, omega, u_c, fd_total, flags, u_applied)) {
+        const Axes<Voltage> u_ff = feedforward_.update(reference.velocity, u_c, fd_total);
+        const Axes<Voltage> u_fb = feedback_.update(reference, observer_.state());
+        const Axes<Voltage> u_raw = u_fb + u_ff;
+        if (!num::isfinite(u_raw(kTravel)) || !num::isfinite(u_raw(kHoist))) {
             return fail(fault::kNonFinite, y, source.held());
         }
+        const Axes<Voltage> u_applied = saturate(u_raw, flags);
+
+        Signals<S>& s = signals_;
+        s.sample = r.sample;
+        s.phase = r.phase;
+        s.faults = 0U;
+        s.flags = flags;
+        s.y = y;
+        s.dtheta = omega;
+        s.reference = reference;
+        s.estimate = observer_.state();
+        s.a_r = a_r;
+        s.u_c = u_c;
+        s.fd_hat = fd_total;
+        s.u_ff = u_ff;
+        s.u_fb = u_fb;
+        s.u_raw = u_raw;
+        s.u = u_applied;
 
         // Step 8: the augmented observers, fed the applied voltage.
         const Axes<Position> y_pos(y_x, y_l);
@@ -383,39 +424,6 @@ private:
         swing_observer_.set_command(u_c(kTravel));
         u = u_applied;
         return Status::kOk;
-    }
-
-    // Steps 5-7 of both laws, and the step's signals: feedforward (eq 19), feedback (eq 13),
-    // saturation of u = u_fb + u_ff. False when u is not finite (only reachable with absurd
-    // finite inputs, an overflow): the caller fails the step, NaN stays out of the state.
-    bool servo_law(const ReferenceSample<S>& r, const Measurement& y, AngleRate rate,
-                   const Axes<Acceleration>& u_c, const Axes<Force>& fd, std::uint32_t& flags,
-                   Axes<Voltage>& u_applied)
-    {
-        const AxesState<S>& reference = r.state;
-        const Axes<Voltage> u_ff = feedforward_.update(reference.velocity, u_c, fd);
-        const Axes<Voltage> u_fb = feedback_.update(reference, observer_.state());
-        const Axes<Voltage> u_raw = u_fb + u_ff;
-        if (!num::isfinite(u_raw(kTravel)) || !num::isfinite(u_raw(kHoist))) return false;
-        u_applied = saturate(u_raw, flags);
-
-        Signals<S>& s = signals_;
-        s.sample = r.sample;
-        s.phase = r.phase;
-        s.faults = 0U;
-        s.flags = flags;
-        s.y = y;
-        s.dtheta = rate;
-        s.reference = reference;
-        s.estimate = observer_.state();
-        s.a_r = r.acceleration;
-        s.u_c = u_c;
-        s.fd_hat = fd;
-        s.u_ff = u_ff;
-        s.u_fb = u_fb;
-        s.u_raw = u_raw;
-        s.u = u_applied;
-        return true;
     }
 
     // Flags that describe the state (moving, correction phase), not what a step computed.
