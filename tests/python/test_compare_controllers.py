@@ -110,14 +110,14 @@ def test_bench_counts_instructions_per_step_on_the_cortex_m4f(tmp_path, require_
 
 
 def test_sweep_pass_rate_judges_scenarios_as_the_sweep_does(gains):
-    from crane_servo.experiments.compare_controllers import DEFAULT_SWEEP, sweep_pass_rates
+    from crane_servo.experiments.compare_controllers import default_sweep, sweep_pass_rates
     from crane_servo.experiments.sweep.sampling import sample_table, scenario_for
     from crane_servo.experiments.sweep.spec import load_spec
 
     # scenario 1 of the default sweep: a 1.19 kg load (the design: 0.8 kg), swing control
     # off. The paper's law (no integral action) ends 0.24 mm short on the hoist (limit
     # 0.1 mm); the enhanced mode's disturbance estimate removes it.
-    spec = load_spec(DEFAULT_SWEEP)
+    spec = load_spec(default_sweep())
     table = sample_table(spec)
     assert table["mass_kg"][1] > 1.1 and not table["swing_control"][1]
     assert scenario_for(spec, gains, 1, {k: v[1] for k, v in table.items()}).k_theta == 0.0

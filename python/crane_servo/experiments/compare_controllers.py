@@ -27,6 +27,7 @@ from ..controller.registry import CONTROLLERS, DOUBLE_ONLY, backends
 from ..design.gains import Gains
 from ..errors import ConfigError, CraneServoError
 from ..model.trips import Trip, paper_trips
+from ..target.tools import source_dir
 from .closed_loop import ProgressFn
 from .controller_metrics import SwingMetrics, swing_metrics
 from .metrics import TripMetrics
@@ -35,7 +36,7 @@ from .trace import Trace
 
 __all__ = ["ControllerRun", "run_controller", "compare_controllers", "default_scenario",
            "summary_rows", "format_table", "write_comparison", "TABLE_COLUMNS",
-           "build_bench", "bench_instructions", "sweep_pass_rates", "DEFAULT_SWEEP"]
+           "build_bench", "bench_instructions", "sweep_pass_rates", "default_sweep"]
 
 
 @dataclass
@@ -247,8 +248,6 @@ def write_comparison(runs: Sequence[ControllerRun], rows: Sequence[dict[str, Any
     return written
 
 
-#: The bench ELF's sources (firmware_sim/baseline_bench/).
-BENCH_SOURCE = Path(__file__).resolve().parents[3] / "firmware_sim" / "baseline_bench"
 
 
 def build_bench(build_dir: str | Path) -> Path:
@@ -263,8 +262,9 @@ def build_bench(build_dir: str | Path) -> Path:
     if cmake is None or shutil.which("arm-none-eabi-g++") is None:
         raise CraneServoError("the bench needs cmake and arm-none-eabi-g++ (make system)")
     build_dir = Path(build_dir)
-    toolchain = BENCH_SOURCE.parents[1] / "cmake" / "cortex-m4f.cmake"
-    for cmd in ([cmake, "-S", str(BENCH_SOURCE), "-B", str(build_dir),
+    root = source_dir()  # the bench's sources: firmware_sim/baseline_bench/ of the source tree
+    toolchain = root / "cmake" / "cortex-m4f.cmake"
+    for cmd in ([cmake, "-S", str(root / "firmware_sim" / "baseline_bench"), "-B", str(build_dir),
                  f"-DCMAKE_TOOLCHAIN_FILE={toolchain}"],
                 [cmake, "--build", str(build_dir)]):
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
@@ -310,12 +310,13 @@ def bench_instructions(elf: str | Path, qemu: str = "qemu-system-arm",
     return out
 
 
-#: The default robustness sweep of issue 11.
-DEFAULT_SWEEP = Path(__file__).resolve().parents[3] / "sweeps" / "default.toml"
+def default_sweep() -> Path:
+    """The default robustness sweep, ``sweeps/default.toml`` of the source tree."""
+    return source_dir() / "sweeps" / "default.toml"
 
 
 def sweep_pass_rates(gains: Gains, names: Sequence[str], n_scenarios: int,
-                     spec_path: str | Path = DEFAULT_SWEEP, backend: str = "library",
+                     spec_path: str | Path | None = None, backend: str = "library",
                      scalar: str = "double", n_trips: int | None = None,
                      progress: ProgressFn | None = None) -> dict[str, tuple[int, int]]:
     """Run every controller through the first ``n_scenarios`` scenarios of a robustness sweep
@@ -355,7 +356,7 @@ def sweep_pass_rates(gains: Gains, names: Sequence[str], n_scenarios: int,
     from .sweep.sampling import sample_table, scenario_for
     from .sweep.spec import load_spec
 
-    spec = load_spec(spec_path)
+    spec = load_spec(spec_path if spec_path is not None else default_sweep())
     if isinstance(n_scenarios, bool) or not isinstance(n_scenarios, int) or \
             not 1 <= n_scenarios <= spec.samples:
         raise ConfigError(f"sweep scenarios must be 1..{spec.samples}, got {n_scenarios!r:.60}")
