@@ -316,6 +316,27 @@ cs_status start_move(HandleOf<S>* h, IoOf<S> x_target_io, IoOf<S> l_target_io, i
     return to_c(h->controller.start_move(x_target, l_target, cpp_zone));
 }
 
+// A measurement converted at the edge; one that does not fit its format (or is not finite)
+// is refused as the fault it stands for: 0, or the fault bits.
+template <typename S>
+std::uint32_t edge_measurement(IoOf<S> y_x, IoOf<S> y_l, IoOf<S> y_theta,
+                               typename cs::Numerics<S>::Position& qx,
+                               typename cs::Numerics<S>::Position& ql,
+                               typename cs::Numerics<S>::Angle& qtheta)
+{
+    using Io = IoOf<S>;
+    std::uint32_t faults = 0U;
+    if (!edge(y_x, qx)) faults |= is_finite(y_x) ? cs::fault::kTravelPosition
+                                                 : cs::fault::kNonFinite;
+    if (!edge(y_l, ql)) faults |= (y_l == y_l && y_l - y_l == Io(0)) ? cs::fault::kRopeLength
+                                                                     : cs::fault::kNonFinite;
+    if (!edge(y_theta, qtheta)) {
+        faults |= (y_theta == y_theta && y_theta - y_theta == Io(0)) ? cs::fault::kSwingAngle
+                                                                     : cs::fault::kNonFinite;
+    }
+    return faults;
+}
+
 template <typename S>
 cs_status step(HandleOf<S>* h, IoOf<S> y_x, IoOf<S> y_l, IoOf<S> y_theta, IoOf<S>* u)
 {
@@ -329,16 +350,7 @@ cs_status step(HandleOf<S>* h, IoOf<S> y_x, IoOf<S> y_l, IoOf<S> y_theta, IoOf<S
     typename N::Position qx;
     typename N::Position ql;
     typename N::Angle qtheta;
-    // A measurement that does not fit its format is refused as the fault it stands for.
-    std::uint32_t faults = 0U;
-    if (!edge(y_x, qx)) faults |= is_finite(y_x) ? cs::fault::kTravelPosition
-                                                 : cs::fault::kNonFinite;
-    if (!edge(y_l, ql)) faults |= (y_l == y_l && y_l - y_l == Io(0)) ? cs::fault::kRopeLength
-                                                                     : cs::fault::kNonFinite;
-    if (!edge(y_theta, qtheta)) {
-        faults |= (y_theta == y_theta && y_theta - y_theta == Io(0)) ? cs::fault::kSwingAngle
-                                                                     : cs::fault::kNonFinite;
-    }
+    const std::uint32_t faults = edge_measurement<S>(y_x, y_l, y_theta, qx, ql, qtheta);
     if (faults != 0U) return to_c(h->controller.reject_measurement(faults, qx, ql, qtheta));
     cs::Axes<typename N::Voltage> applied;
     const cs_status result = to_c(h->controller.step(qx, ql, qtheta, applied));
@@ -380,15 +392,7 @@ cs_status step_with_reference(HandleOf<S>* h, const typename Abi<S>::Reference* 
     typename N::Position qx;
     typename N::Position ql;
     typename N::Angle qtheta;
-    std::uint32_t faults = 0U;
-    if (!edge(y_x, qx)) faults |= is_finite(y_x) ? cs::fault::kTravelPosition
-                                                 : cs::fault::kNonFinite;
-    if (!edge(y_l, ql)) faults |= (y_l == y_l && y_l - y_l == Io(0)) ? cs::fault::kRopeLength
-                                                                     : cs::fault::kNonFinite;
-    if (!edge(y_theta, qtheta)) {
-        faults |= (y_theta == y_theta && y_theta - y_theta == Io(0)) ? cs::fault::kSwingAngle
-                                                                     : cs::fault::kNonFinite;
-    }
+    const std::uint32_t faults = edge_measurement<S>(y_x, y_l, y_theta, qx, ql, qtheta);
     if (faults != 0U) return to_c(h->controller.reject_measurement(faults, qx, ql, qtheta));
     cs::Axes<typename N::Voltage> applied;
     const cs_status result =
