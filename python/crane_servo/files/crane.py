@@ -281,9 +281,7 @@ def crane_from_document(doc: Document, default_name: str = "crane") -> CraneFile
     FileError
         The first field that breaks a rule.
     """
-    fmt = doc.string("format", required=True)
-    if fmt != CRANE_FORMAT:
-        raise doc.error("format", f"must be {CRANE_FORMAT!r}, got {fmt!r}")
+    doc.format_tag(CRANE_FORMAT)
     name = doc.string("name", default_name)
 
     c = doc.table("crane", required=True)

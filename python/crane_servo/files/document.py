@@ -157,6 +157,12 @@ class Document:
                                       f"{value!r}{_suggest(value, options)}")
         return value
 
+    def format_tag(self, expected: str) -> None:
+        """Refuse a file whose required ``format`` key is not ``expected`` (its kind/version)."""
+        fmt = self.string("format", required=True)
+        if fmt != expected:
+            raise self.error("format", f"must be {expected!r}, got {fmt!r}")
+
     def numbers(self, key: str, default: Iterable[float] | None = None, *,
                 required: bool = False, length: int | None = None) -> tuple[float, ...]:
         """A list of finite numbers, optionally of a given length."""

@@ -517,9 +517,7 @@ def scenario_from_document(doc: Document, base: Path = Path("."),
     FileError
         The first field that breaks a rule.
     """
-    fmt = doc.string("format", required=True)
-    if fmt != SCENARIO_FORMAT:
-        raise doc.error("format", f"must be {SCENARIO_FORMAT!r}, got {fmt!r}")
+    doc.format_tag(SCENARIO_FORMAT)
     name = doc.string("name", default_name)
     initial = _initial(doc.table("initial", required=True))
     ctl = doc.table("controller")
