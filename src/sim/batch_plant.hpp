@@ -4,12 +4,15 @@
 //   advance_rk4), friction.TanhFriction, integrators.rk4_fixed / rk4_locate,
 //   plant.CranePlant._limits / step, encoders.Encoders.read,
 // so that with -ffp-contract=off and the same libm (std::sin/cos/tanh are glibc's, as
-// Python's math.*) every result is the same double. Change both or neither.
+// Python's math.*) every result is the same double. Change both or neither. What is not
+// Python's is only the schedule: Plant::step_lanes steps several plants side by side, each
+// lane doing exactly its own plant's operations.
 #ifndef CRANE_SERVO_SIM_BATCH_PLANT_HPP
 #define CRANE_SERVO_SIM_BATCH_PLANT_HPP
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "crane_servo_sim.h"
 
@@ -30,7 +33,8 @@ struct Args {  // StickSlip.mode_args / the arguments of CraneDynamics.rhs after
 
 class Plant {
 public:
-    explicit Plant(const cs_sim_plant& p) : p_(p) {}
+    Plant() = default;
+    explicit Plant(const cs_sim_plant& p) : p_(&p) {}
 
     // CraneDynamics.rhs
     void rhs(const double* y, const Args& a, double* d) const
@@ -43,23 +47,23 @@ public:
         double xdd, ldd;
         if (!a.free_x) {
             xdd = 0.0;
-            ldd = a.free_l ? (r2 - a.fl) / p_.jl_eff : 0.0;
+            ldd = a.free_l ? (r2 - a.fl) / p_->jl_eff : 0.0;
         } else {
             r1 -= a.fx;
-            const double a11 = p_.jx + p_.mcx * s * s;
+            const double a11 = p_->jx + p_->mcx * s * s;
             if (!a.free_l) {
                 xdd = r1 / a11;
                 ldd = 0.0;
             } else {
                 r2 -= a.fl;
-                const double a12 = p_.mcx * s;
-                const double a21 = p_.mcl * s;
-                const double det = a11 * p_.jl_eff - a12 * a21;
-                xdd = (r1 * p_.jl_eff - a12 * r2) / det;
+                const double a12 = p_->mcx * s;
+                const double a21 = p_->mcl * s;
+                const double det = a11 * p_->jl_eff - a12 * a21;
+                xdd = (r1 * p_->jl_eff - a12 * r2) / det;
                 ldd = (a11 * r2 - a21 * r1) / det;
             }
         }
-        const double thdd = -(c * xdd + 2.0 * vl * om + p_.g * s) / l;
+        const double thdd = -(c * xdd + 2.0 * vl * om + p_->g * s) / l;
         d[0] = vx;
         d[1] = xdd;
         d[2] = vl;
@@ -82,13 +86,13 @@ public:
                 hl = r2;
                 return;
             }
-            hx = r1 - p_.mcx * s * (r2 - a.fl) / p_.jl_eff;
+            hx = r1 - p_->mcx * s * (r2 - a.fl) / p_->jl_eff;
             hl = 0.0;
             return;
         }
         if (!a.free_l) {
             hx = 0.0;
-            hl = r2 - p_.mcl * s * (r1 - a.fx) / (p_.jx + p_.mcx * s * s);
+            hl = r2 - p_->mcl * s * (r1 - a.fx) / (p_->jx + p_->mcx * s * s);
             return;
         }
         hx = 0.0;
@@ -98,10 +102,10 @@ public:
     // The plant's right-hand side for tanh friction or none (plant.CranePlant._rhs).
     void smooth_rhs(const double* y, double ux, double ul, double* d) const
     {
-        Args a{ux, ul, 0.0, 0.0, !p_.lock_travel, !p_.lock_hoist};
-        if (p_.friction == 2) {
-            a.fx = tanh_force(y[1], p_.kinetic[0], p_.kinetic[1]);
-            a.fl = tanh_force(y[3], p_.kinetic[2], p_.kinetic[3]);
+        Args a{ux, ul, 0.0, 0.0, !p_->lock_travel, !p_->lock_hoist};
+        if (p_->friction == 2) {
+            a.fx = tanh_force(y[1], p_->kinetic[0], p_->kinetic[1]);
+            a.fl = tanh_force(y[3], p_->kinetic[2], p_->kinetic[3]);
         }
         rhs(y, a, d);
     }
@@ -109,8 +113,8 @@ public:
     // StickSlip.mode_args
     Args mode_args(double ux, double ul, int mx, int ml) const
     {
-        const double fx = mx == 0 ? 0.0 : mx > 0 ? p_.kinetic[0] : -p_.kinetic[1];
-        const double fl = ml == 0 ? 0.0 : ml > 0 ? p_.kinetic[2] : -p_.kinetic[3];
+        const double fx = mx == 0 ? 0.0 : mx > 0 ? p_->kinetic[0] : -p_->kinetic[1];
+        const double fl = ml == 0 ? 0.0 : ml > 0 ? p_->kinetic[2] : -p_->kinetic[3];
         return Args{ux, ul, fx, fl, mx != 0, ml != 0};
     }
 
@@ -123,18 +127,18 @@ public:
     // CranePlant._limits (u already finite: it comes from the controller)
     void limits(double& ux, double& ul) const
     {
-        const double lim = p_.u_max;
-        if (p_.saturate) {
+        const double lim = p_->u_max;
+        if (p_->saturate) {
             ux = clip(ux, lim);
             ul = clip(ul, lim);
         }
-        const double step = p_.pwm_step;
+        const double step = p_->pwm_step;
         if (step > 0) {
             ux = step * std::nearbyint(ux / step);
             ul = step * std::nearbyint(ul / step);
-            if (p_.saturate) {
-                ux = clip(ux, p_.pwm_top);
-                ul = clip(ul, p_.pwm_top);
+            if (p_->saturate) {
+                ux = clip(ux, p_->pwm_top);
+                ul = clip(ul, p_->pwm_top);
             }
         }
     }
@@ -142,49 +146,54 @@ public:
     // CranePlant.step after _limits; false on a PlantError.
     bool step(double* y, double ux, double ul, double ts) const
     {
-        const int n = p_.n_sub;
-        const double h = ts / static_cast<double>(n);
-        double end[6];
-        if (p_.friction == 1) {
-            for (int i = 0; i < 6; ++i) {
-                end[i] = y[i];
-            }
-            advance_rk4(end, h, n, ux, ul);
-        } else {
-            rk4(y, h, n, end, [&](const double* z, double* d) { smooth_rhs(z, ux, ul, d); });
-        }
-        for (int i = 0; i < 6; ++i) {
-            y[i] = end[i];
-        }
-        for (int i = 0; i < 6; ++i) {
-            if (!std::isfinite(end[i])) {
-                return false;
-            }
-        }
-        return end[2] > 0;
+        const Plant* self = this;
+        bool ok = false;
+        step_lanes(1, &self, &y, &ux, &ul, ts, &ok);
+        return ok;
     }
+
+    // Plants over one ZOH interval side by side (count <= kLanes): lane l's operations are
+    // exactly its own step's. One plant alone is latency-bound (each RK4 stage waits on the
+    // last one's sin, cos and divisions); the lanes' stages alternate so that the CPU overlaps
+    // their independent chains.
+    static void step_lanes(int count, const Plant* const* plants, double* const* ys,
+                           const double* ux, const double* ul, double ts, bool* ok);
 
     // Encoders.read at the state y; z: 3 standard normals (used when noisy).
     void read(const double* y, const double* z, double* out) const
     {
         const double q[3] = {y[0], y[2], y[4]};
         for (int i = 0; i < 3; ++i) {
-            double raw = (q[i] - p_.zero[i]) / p_.resolution[i];
-            if (p_.noisy) {
-                raw = raw + p_.noise_std[i] * z[i];
+            double raw = (q[i] - p_->zero[i]) / p_->resolution[i];
+            if (p_->noisy) {
+                raw = raw + p_->noise_std[i] * z[i];
             }
-            const double quant = p_.quant_floor ? std::floor(raw) : std::nearbyint(raw);
+            const double quant = p_->quant_floor ? std::floor(raw) : std::nearbyint(raw);
             const auto counts = static_cast<std::int64_t>(quant);
-            out[i] = p_.zero[i] + static_cast<double>(counts) * p_.resolution[i];
+            out[i] = p_->zero[i] + static_cast<double>(counts) * p_->resolution[i];
         }
     }
 
 private:
-    const cs_sim_plant& p_;
-    static void sincos(double th, double& s, double& c)
+    const cs_sim_plant* p_ = nullptr;
+    mutable std::uint64_t trig_bits_ = 0;
+    mutable double trig_s_ = 0.0, trig_c_ = 0.0;
+    mutable bool have_trig_ = false;
+    // sin and cos of the swing angle; the last pair is kept, because a substep's first RK4
+    // stage, the stick-slip tests after the last one and the mode's classification all
+    // evaluate them at the same angle (the same bits: -0.0 is not 0.0 here)
+    void sincos(double th, double& s, double& c) const
     {
-        s = std::sin(th);
-        c = std::cos(th);
+        std::uint64_t bits;
+        std::memcpy(&bits, &th, sizeof bits);
+        if (!have_trig_ || bits != trig_bits_) {
+            trig_s_ = std::sin(th);
+            trig_c_ = std::cos(th);
+            trig_bits_ = bits;
+            have_trig_ = true;
+        }
+        s = trig_s_;
+        c = trig_c_;
     }
 
     static double clip(double v, double lim)
@@ -195,16 +204,16 @@ private:
 
     double tanh_force(double v, double a1, double a2) const
     {  // TanhFriction force
-        const double f = std::tanh(v * p_.inv_eps);
+        const double f = std::tanh(v * p_->inv_eps);
         return f * (f >= 0.0 ? a1 : a2);
     }
 
     void drive(double l, double vx, double vl, double s, double c, double om, double ux,
                double ul, double& r1, double& r2) const
     {
-        const double cent = l * om * om + p_.g * c;
-        r1 = p_.kx * ux - p_.bx * vx + p_.mcx * s * cent;
-        r2 = p_.kl * ul - p_.bl * vl + p_.mcl * cent;
+        const double cent = l * om * om + p_->g * c;
+        r1 = p_->kx * ux - p_->bx * vx + p_->mcx * s * cent;
+        r2 = p_->kl * ul - p_->bl * vl + p_->mcl * cent;
     }
 
     // integrators.rk4_fixed
@@ -233,14 +242,14 @@ private:
     }
 
     // ---- stick-slip (friction.StickSlip) ----------------------------------------------------
-    bool locked(int i) const { return i == 0 ? p_.lock_travel != 0 : p_.lock_hoist != 0; }
-    double pos_level(int i) const { return p_.levels[2 * i]; }
-    double neg_level(int i) const { return p_.levels[2 * i + 1]; }
+    bool locked(int i) const { return i == 0 ? p_->lock_travel != 0 : p_->lock_hoist != 0; }
+    double pos_level(int i) const { return p_->levels[2 * i]; }
+    double neg_level(int i) const { return p_->levels[2 * i + 1]; }
 
     // StickSlip.classify (snaps y's velocities of stuck axes)
     Mode classify(double* y, double ux, double ul, const int* hint) const
     {
-        const double vst = p_.v_stick;
+        const double vst = p_->v_stick;
         int modes[2] = {0, 0};
         bool cand[2] = {false, false};
         for (int i = 0; i < 2; ++i) {
@@ -278,10 +287,10 @@ private:
                 double excess;
                 if (f > pos && banned != 1) {
                     d = 1;
-                    excess = (f - pos) / p_.inertia[i];
+                    excess = (f - pos) / p_->inertia[i];
                 } else if (f < -neg && banned != -1) {
                     d = -1;
-                    excess = (-neg - f) / p_.inertia[i];
+                    excess = (-neg - f) / p_->inertia[i];
                 } else {
                     continue;
                 }
@@ -388,48 +397,60 @@ private:
         return hi;
     }
 
-    // StickSlip.advance_rk4 (y in place)
-    void advance_rk4(double* y, double h, int n, double ux, double ul) const
-    {
-        int hints[2] = {0, 0};
-        const double ttol = 1e-9 * h;
-        bool have_mode = false;
-        Mode mode{0, 0};
-        int mx = 0, ml = 0;
-        double y1[6], ybest[6], ye[6];
-        Event evs[4];
-        for (int sub = 0; sub < n; ++sub) {
-            double left = h;
-            bool finished = false;
+public:
+    // One plant's StickSlip.advance_rk4 between its attempts: the mode, the hints of the last
+    // switch, and the substep's events. A substep is prepare, one RK4 attempt over the whole
+    // substep (the caller's: lanes run theirs side by side), then finish, which accepts the
+    // attempt or locates the switches and completes the substep alone.
+    class StickSlipRun {
+    public:
+        StickSlipRun() = default;
+        StickSlipRun(const Plant& plant, double h, double ux, double ul)
+            : plant_(&plant), h_(h), ttol_(1e-9 * h), ux_(ux), ul_(ul)
+        {
+        }
+
+        Args prepare(double* y)
+        {
+            if (!have_mode_) {
+                mode_ = plant_->classify(y, ux_, ul_, hints_);
+                have_mode_ = true;
+                hints_[0] = hints_[1] = 0;
+            }
+            return plant_->mode_args(ux_, ul_, mode_.mx, mode_.ml);
+        }
+
+        // y1 = rk4_mode(y, h, a) of the args prepare(y) returned; y advanced in place
+        void finish(double* y, const double* y1_first, Args a)
+        {
+            double left = h_;
+            double y1[6], ybest[6], ye[6];
+            for (int i = 0; i < 6; ++i) y1[i] = y1_first[i];
+            Event evs[4];
             for (int k = 0; k < kMaxEvents; ++k) {
-                if (!have_mode) {
-                    mode = classify(y, ux, ul, hints);
-                    have_mode = true;
-                    hints[0] = hints[1] = 0;
+                if (k > 0) {
+                    a = prepare(y);
+                    plant_->rk4_mode(y, left, a, y1);
                 }
-                mx = mode.mx;
-                ml = mode.ml;
-                const Args a = mode_args(ux, ul, mx, ml);
-                rk4_mode(y, left, a, y1);
-                if (!fired(y1, mode, a)) {
+                if (!plant_->fired(y1, mode_, a)) {
                     for (int i = 0; i < 6; ++i) y[i] = y1[i];
-                    finished = true;
-                    break;
+                    return;
                 }
-                have_mode = false;
+                have_mode_ = false;
                 double tau = left;
                 for (int i = 0; i < 6; ++i) ybest[i] = y1[i];
                 int which_axis = -1, which_hint = 0;
-                const int ne = events(mode, evs);
+                const int ne = plant_->events(mode_, evs);
                 for (int q = 0; q < ne; ++q) {
                     const Event& e = evs[q];
-                    const double g1 = event_value(e, y1, a);
+                    const double g1 = plant_->event_value(e, y1, a);
                     if (g1 >= 0.0) continue;
-                    const double gtol = (e.hint == 2 || e.hint == -2) ? 1e-13
-                                                                      : 1e-12 * pos_level(e.axis);
-                    const double gy = event_value(e, y, a);
+                    const double gtol = (e.hint == 2 || e.hint == -2)
+                                            ? 1e-13
+                                            : 1e-12 * plant_->pos_level(e.axis);
+                    const double gy = plant_->event_value(e, y, a);
                     const double g0 = (0.0 > gy) ? 0.0 : gy;  // Python max(g(y), 0.0)
-                    const double t_e = locate(y, left, a, e, g0, g1, y1, gtol, ttol, ye);
+                    const double t_e = plant_->locate(y, left, a, e, g0, g1, y1, gtol, ttol_, ye);
                     if (which_axis < 0 || t_e < tau) {
                         tau = t_e;
                         for (int i = 0; i < 6; ++i) ybest[i] = ye[i];
@@ -440,21 +461,98 @@ private:
                 for (int i = 0; i < 6; ++i) y[i] = ybest[i];
                 if (which_axis >= 0) {  // StickSlip._switch
                     if (which_hint == 2 || which_hint == -2) y[2 * which_axis + 1] = 0.0;
-                    hints[which_axis] = which_hint;
+                    hints_[which_axis] = which_hint;
                 }
                 left -= tau;
-                if (left <= ttol) {
-                    finished = true;
-                    break;
-                }
+                if (left <= ttol_) return;
             }
-            if (!finished) {  // too many switches: finish the substep in the last mode
-                rk4_mode(y, left, mode_args(ux, ul, mx, ml), y1);
-                for (int i = 0; i < 6; ++i) y[i] = y1[i];
+            // too many switches: finish the substep in the last mode
+            plant_->rk4_mode(y, left, plant_->mode_args(ux_, ul_, mode_.mx, mode_.ml), y1);
+            for (int i = 0; i < 6; ++i) y[i] = y1[i];
+        }
+
+    private:
+        const Plant* plant_ = nullptr;
+        double h_ = 0.0, ttol_ = 0.0, ux_ = 0.0, ul_ = 0.0;
+        int hints_[2] = {0, 0};
+        bool have_mode_ = false;
+        Mode mode_{0, 0};
+    };
+};
+
+constexpr int kLanes = 4;
+
+inline void Plant::step_lanes(int count, const Plant* const* plants, double* const* ys,
+                              const double* ux, const double* ul, double ts, bool* ok)
+{
+    StickSlipRun runs[kLanes];
+    Args args[kLanes];
+    double h[kLanes], y[kLanes][6], y1[kLanes][6];
+    int n_sub[kLanes];
+    int most = 0;
+    for (int l = 0; l < count; ++l) {
+        const Plant& p = *plants[l];
+        n_sub[l] = p.p_->n_sub;
+        h[l] = ts / static_cast<double>(n_sub[l]);
+        if (p.p_->friction == 1) runs[l] = StickSlipRun(p, h[l], ux[l], ul[l]);
+        for (int i = 0; i < 6; ++i) y[l][i] = ys[l][i];
+        most = n_sub[l] > most ? n_sub[l] : most;
+    }
+    for (int sub = 0; sub < most; ++sub) {
+        int active[kLanes];
+        int m = 0;
+        for (int l = 0; l < count; ++l) {
+            if (sub >= n_sub[l]) continue;
+            active[m++] = l;
+            if (plants[l]->p_->friction == 1) args[l] = runs[l].prepare(y[l]);
+        }
+        // integrators.rk4_fixed's substep, lane by lane within each stage
+        double k1[kLanes][6], k2[kLanes][6], k3[kLanes][6], k4[kLanes][6], t[kLanes][6];
+        const auto f = [&](int l, const double* z, double* d) {
+            if (plants[l]->p_->friction == 1) {
+                plants[l]->rhs(z, args[l], d);
+            } else {
+                plants[l]->smooth_rhs(z, ux[l], ul[l], d);
+            }
+        };
+        for (int q = 0; q < m; ++q) f(active[q], y[active[q]], k1[q]);
+        for (int q = 0; q < m; ++q) {
+            const int l = active[q];
+            for (int i = 0; i < 6; ++i) t[q][i] = y[l][i] + (0.5 * h[l]) * k1[q][i];
+            f(l, t[q], k2[q]);
+        }
+        for (int q = 0; q < m; ++q) {
+            const int l = active[q];
+            for (int i = 0; i < 6; ++i) t[q][i] = y[l][i] + (0.5 * h[l]) * k2[q][i];
+            f(l, t[q], k3[q]);
+        }
+        for (int q = 0; q < m; ++q) {
+            const int l = active[q];
+            for (int i = 0; i < 6; ++i) t[q][i] = y[l][i] + h[l] * k3[q][i];
+            f(l, t[q], k4[q]);
+        }
+        for (int q = 0; q < m; ++q) {
+            const int l = active[q];
+            const double h6 = h[l] / 6.0;
+            for (int i = 0; i < 6; ++i) {
+                y1[l][i] = y[l][i] + h6 * (k1[q][i] + 2.0 * (k2[q][i] + k3[q][i]) + k4[q][i]);
+            }
+            if (plants[l]->p_->friction == 1) {
+                runs[l].finish(y[l], y1[l], args[l]);
+            } else {
+                for (int i = 0; i < 6; ++i) y[l][i] = y1[l][i];
             }
         }
     }
-};
+    for (int l = 0; l < count; ++l) {
+        bool finite = true;
+        for (int i = 0; i < 6; ++i) {
+            ys[l][i] = y[l][i];
+            finite = finite && std::isfinite(y[l][i]);
+        }
+        ok[l] = finite && y[l][2] > 0;
+    }
+}
 
 }  // namespace crane_servo_sim
 

@@ -97,11 +97,17 @@ typedef struct cs_sim_sum {
     int32_t pad_;
 } cs_sim_sum;
 
+/* A standard normal drawn from a generator's state: numpy's
+ * `double random_standard_normal(bitgen_t *)`, which numpy.random._generator exports (numpy's
+ * C interface for extending numpy.random), so that the kernel draws the very stream
+ * Generator.standard_normal would. */
+typedef double (*cs_sim_normal_fn)(void* bitgen);
+
 /* Advance n scenarios by up to `steps` samples (all scenarios are at the same k). Trips have
  * n_final + n_correction samples each, n_trips of them per scenario (trips: n x n_trips).
  * ctl[n] is scratch the caller owns: its handles are stepped through cs_step_batch_d and the
- * entry of a scenario that stops is set to NULL. noise: n x steps x 3 standard normals (may be
- * NULL when no plant is noisy). sums (2 n) and leaves (n x cs_sim_leaves_size(n_final,
+ * entry of a scenario that stops is set to NULL. normal, bitgens[n]: the encoder noise, three
+ * draws per sample from bitgens[i] for each noisy plant (both may be NULL when none is). sums (2 n) and leaves (n x cs_sim_leaves_size(n_final,
  * n_correction)) hold the running sums of the squared tracking errors, kept between calls,
  * zeroed before the first. metrics: n x n_trips, written at the end of each trip. y: n x 3,
  * u: n x 2, status: n, scratch. Returns the number of samples advanced, -1 on a bad
@@ -109,7 +115,8 @@ typedef struct cs_sim_sum {
 CS_SIM_API long cs_sim_advance(size_t n, const cs_sim_plant* plants, void** ctl,
                                cs_sim_state* states, const cs_sim_trip* trips, int32_t n_trips,
                                double ts, int32_t n_final, int32_t n_correction,
-                               const double* noise, size_t steps, cs_sim_sum* sums,
+                               cs_sim_normal_fn normal, void* const* bitgens, size_t steps,
+                               cs_sim_sum* sums,
                                double* leaves, cs_sim_metrics* metrics, double* y, double* u,
                                int32_t* status);
 /* Doubles of `leaves` per scenario: the block sums of both axes' squared errors of a trip. */

@@ -12,7 +12,8 @@ import pytest
 from crane_servo.errors import ConfigError
 from crane_servo.experiments.paper import Scenario, run_scenario
 from crane_servo.model.params import paper_crane
-from crane_servo.sim.batch import compiled_step, pairwise_sum, run_batch
+from crane_servo.sim.batch import (compiled_step, load_sim, numpy_standard_normal,
+                                   pairwise_sum, run_batch)
 from crane_servo.sim.options import PlantOptions
 from crane_servo.sim.plant import CranePlant, PlantError
 
@@ -106,6 +107,25 @@ def test_refuses_what_it_does_not_implement(gains) -> None:
         run_batch(gains, [Scenario("ivp", plant_options=PlantOptions(integrator="solve_ivp"))])
     with pytest.raises(ConfigError, match="block"):
         run_batch(gains, SCENARIOS[:1], block=0)
+
+
+def test_kernel_refuses_a_noisy_plant_without_its_generator() -> None:
+    # the encoder noise is drawn in the kernel (numpy's random_standard_normal on each
+    # scenario's generator); a noisy plant without one is refused before anything moves
+    ffi, lib = load_sim()
+    plants, states = ffi.new("cs_sim_plant[1]"), ffi.new("cs_sim_state[1]")
+    plants[0].noisy = 1
+    trips = ffi.new("cs_sim_trip[1]")
+    ctl = ffi.new("void *[1]")
+    leaves = ffi.new("double[]", lib.cs_sim_leaves_size(1400, 0))
+    scratch = [ffi.new("cs_sim_sum[2]"), leaves, ffi.new("cs_sim_metrics[1]"),
+               ffi.new("double[3]"), ffi.new("double[2]"), ffi.new("int32_t[1]")]
+    bitgens = ffi.new("void *[1]")  # no generator for scenario 0
+    for normal in (ffi.NULL, numpy_standard_normal()):
+        got = lib.cs_sim_advance(1, plants, ctl, states, trips, 1, 0.01, 1400, 0, normal,
+                                 bitgens, 10, *scratch)
+        assert got == -1
+        assert states[0].k == 0 and states[0].status == 0
 
 
 def test_tanh_default_step_agrees_with_solve_ivp_in_the_closed_loop(gains) -> None:

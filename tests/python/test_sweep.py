@@ -249,10 +249,20 @@ def test_a_sweep_that_fails_before_any_chunk_leaves_nothing(tmp_path, capsys) ->
     assert not (tmp_path / "o").exists()
 
 
-def test_cli_sweep_bench_prints_the_figures(capsys) -> None:
-    assert main(["sweep-bench", "--scenarios", "4", "--chunk", "2", "--workers", "0",
-                 "--user-samples", "3", "--memory-scenarios", "20"]) == 0
+def test_cli_sweep_bench_prints_the_figures(capsys, tmp_path) -> None:
+    # a short run of `make bench`'s sweep-bench: 8 scenarios in chunks of 2, so 2 rounds of
+    # the plain process, the 1-worker and the 2-worker cluster (the docs run --workers 0)
+    figures = tmp_path / "bench.json"
+    assert main(["sweep-bench", "--scenarios", "8", "--chunk", "2", "--workers", "2",
+                 "--user-samples", "3", "--memory-scenarios", "20", "--json",
+                 str(figures)]) == 0
     text = capsys.readouterr().out
-    for what in ("one process", "memory per 1,000", "Python loop", "solve_ivp per sample",
+    for what in ("one process", "memory per 1,000", "1 worker:", "2 workers:",
+                 "against one process", "Python loop", "solve_ivp per sample",
                  "input_output_response"):
         assert what in text
+    got = json.loads(figures.read_text())
+    for key in ("single_process_steps_per_s", "dask_1_workers_steps_per_s",
+                "dask_2_workers_steps_per_s"):
+        assert math.isfinite(got[key]) and got[key] > 0
+    assert math.isfinite(got["dask_overhead_vs_process"])

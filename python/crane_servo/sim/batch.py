@@ -11,7 +11,8 @@ the :class:`~crane_servo.experiments.metrics.TripMetrics` of every scenario are 
 to :func:`~crane_servo.experiments.paper.run_scenario`'s, the readable reference path
 (``tests/python/test_batch_plant.py``). Encoder noise comes from the same
 :func:`numpy.random.default_rng` stream as :class:`~crane_servo.sim.encoders.Encoders`
-(drawn here in blocks of samples and handed to the kernel).
+(the kernel draws it from each scenario's generator through numpy's exported
+``random_standard_normal``).
 
 What the kernel does not do: the ``solve_ivp`` integrator (use
 :func:`~crane_servo.experiments.paper.run_scenario`), the ``float`` and fixed-point
@@ -80,6 +81,7 @@ def load_sim() -> tuple[cffi.FFI, Any]:
     load()  # the C library first: the kernel binds to the very copy the controllers live in
     ffi = cffi.FFI()
     ffi.cdef(_header())
+    ffi.cdef("double random_standard_normal(void *bitgen_state);")  # numpy_standard_normal
     path = sim_library_path()
     try:
         lib = ffi.dlopen(str(path))
@@ -89,6 +91,24 @@ def load_sim() -> tuple[cffi.FFI, Any]:
                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
                               ) from None
     return ffi, lib
+
+
+@lru_cache(maxsize=None)
+def numpy_standard_normal() -> Any:
+    """numpy's ``random_standard_normal(bitgen_t *)``, the draw behind
+    ``Generator.standard_normal``, as the kernel's ``cs_sim_normal_fn``.
+
+    ``numpy.random._generator`` exports it for code that extends numpy.random (numpy's own
+    cffi example loads it this way); the kernel calls it on each noisy scenario's generator,
+    three draws a sample, so that its noise is the stream the Python plant draws.
+    """
+    return _numpy_random().random_standard_normal
+
+
+@lru_cache(maxsize=None)
+def _numpy_random() -> Any:
+    ffi, _ = load_sim()
+    return ffi.dlopen(np.random._generator.__file__)  # kept: the pointer lives as long
 
 
 def plant_struct_values(plant: CranePlant, ts: float) -> dict[str, Any]:
@@ -229,8 +249,7 @@ def run_batch(gains: Gains, scenarios: Sequence[Any], block: int = 350) -> list[
         What to run; they must share the number of trips, ``ts``, ``n_final`` and
         ``n_correction`` (each has its own plant, controller, trips' targets and noise).
     block : int
-        Samples per kernel call (the noise of a block is drawn before it): memory against
-        Python overhead.
+        Samples per kernel call (between calls Python can take a keyboard interrupt).
 
     Returns
     -------
@@ -266,7 +285,8 @@ def run_batch(gains: Gains, scenarios: Sequence[Any], block: int = 350) -> list[
     c_trips = ffi.new("cs_sim_trip[]", n * n_trips)
     storage, handles = _controllers(configs)
     ctl = ffi.new("void *[]", [ffi.cast("void *", h) for h in handles])
-    rngs: list[np.random.Generator | None] = []
+    rngs: list[np.random.Generator] = []
+    bitgens = ffi.new("void *[]", n)
     for i, s in enumerate(scenarios):
         theta0, omega0 = s.initial_swing
         initial = [start.travel.start, 0.0, start.hoist.start, 0.0, theta0, omega0]
@@ -280,9 +300,11 @@ def run_batch(gains: Gains, scenarios: Sequence[Any], block: int = 350) -> list[
             c_trips[i * n_trips + t].x_target = trip.x_target
             c_trips[i * n_trips + t].l_target = trip.l_target
             c_trips[i * n_trips + t].zone = int(trip.zone)
-        rngs.append(np.random.default_rng(s.plant_options.seed) if values["noisy"] else None)
-    noisy = any(r is not None for r in rngs)
-    noise = np.zeros((n, block, 3)) if noisy else None
+        if values["noisy"]:  # the kernel draws from the generator the Python plant would use
+            rng = np.random.default_rng(s.plant_options.seed)
+            rngs.append(rng)  # alive while the kernel draws from its state
+            bitgens[i] = ffi.cast("void *", rng.bit_generator.ctypes.bit_generator.value)
+    normal = numpy_standard_normal() if rngs else ffi.NULL
     sums = ffi.new("cs_sim_sum[]", 2 * n)
     leaves = ffi.new("double[]", n * lib.cs_sim_leaves_size(n_final, n_corr))
     metrics = ffi.new("cs_sim_metrics[]", n * n_trips)
@@ -293,16 +315,8 @@ def run_batch(gains: Gains, scenarios: Sequence[Any], block: int = 350) -> list[
     done = 0
     while done < total:
         steps = min(block, total - done)
-        noise_ptr = ffi.NULL
-        if noise is not None:
-            for i, rng in enumerate(rngs):
-                if rng is not None:
-                    noise[i, :steps] = rng.standard_normal((steps, 3))
-            # the kernel reads n x steps x 3: the last, shorter block needs its own copy
-            this = noise if steps == block else np.ascontiguousarray(noise[:, :steps])
-            noise_ptr = ffi.cast("double *", ffi.from_buffer(this))
         got = lib.cs_sim_advance(n, plants, ctl, states, c_trips, n_trips, ts, n_final, n_corr,
-                                 noise_ptr, steps, sums, leaves, metrics, y, u, status)
+                                 normal, bitgens, steps, sums, leaves, metrics, y, u, status)
         if got < 0:
             raise CraneServoError("cs_sim_advance refused its arguments")
         if got < steps:  # every scenario stopped

@@ -3,9 +3,9 @@
 One *scenario-step* is one controller step plus one plant sample. Measured, on the same
 scenarios (the paper's four trips, stick-slip plant, encoder noise):
 
-- the compiled batch kernel in this process (:func:`crane_servo.sim.batch.run_batch`);
-- the same chunks on a Dask ``LocalCluster`` of 1 worker (its overhead against this process)
-  and of ``workers`` workers;
+- the compiled batch kernel in one plain process (:func:`crane_servo.sim.batch.run_batch`);
+- the same chunks on a Dask ``LocalCluster`` of 1 worker (its overhead against that process)
+  and of ``workers`` workers, in interleaved rounds (:func:`_throughput`);
 - today's per-sample Python loop (:func:`crane_servo.experiments.paper.run_scenario`);
 - the loop written the way users usually write it: ``scipy.integrate.solve_ivp`` over every
   sample, and python-control's ``input_output_response`` over every sample, both on the
@@ -15,9 +15,12 @@ scenarios (the paper's four trips, stick-slip plant, encoder noise):
 
 from __future__ import annotations
 
+import contextlib
 import os
 import resource
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from typing import Any, Callable
 
 import numpy as np
@@ -32,6 +35,7 @@ from ..paper import Scenario, run_scenario
 __all__ = ["bench_scenarios", "run_bench"]
 
 _STEPS = 4 * 1400  # samples of the paper's four trips
+_ROUNDS = 4  # of the interleaved process / cluster measurements
 
 
 def bench_scenarios(n: int, offset: int = 0) -> list[Scenario]:
@@ -97,6 +101,83 @@ def _control_step_factory() -> Callable[..., np.ndarray]:
     return step
 
 
+def _in_process(bounds: list[tuple[int, int]]) -> tuple[float, float]:
+    """Wall and CPU seconds of the chunks run one after the other in this process."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    for a, b in bounds:
+        _bench_chunk(a, b)
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+def _on_cluster(client: Any, bounds: list[tuple[int, int]]) -> tuple[float, float, float]:
+    """Wall seconds of the chunks as tasks on ``client``'s cluster; the tasks' own wall and
+    CPU seconds summed."""
+    t0 = time.perf_counter()
+    tasks = client.gather([client.submit(_bench_chunk, a, b, pure=False) for a, b in bounds])
+    return time.perf_counter() - t0, sum(t[0] for t in tasks), sum(t[1] for t in tasks)
+
+
+def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, sizes: list[int],
+                print_line: Callable[[str], None]) -> None:
+    """The chunks in this process and on a ``LocalCluster`` of each of ``sizes`` workers.
+
+    The speed of this machine's cores drifts by 10-20 % over seconds (a virtual machine on a
+    shared host: a tight floating-point loop alone varies so), so measurements taken one
+    after the other compare the drift as much as Dask. The chunks are therefore split into
+    rounds, and each round runs in this process and on each cluster back to back, in
+    alternating order: every figure is the sum over the same rounds.
+    """
+    from distributed import Client
+
+    from .runner import local_cluster
+
+    # each round gives every worker of the largest cluster a chunk at least
+    n_rounds = max(1, min(_ROUNDS, len(bounds) // max(sizes, default=1)))
+    rounds = [bounds[r::n_rounds] for r in range(n_rounds)]
+    wall = {0: 0.0, **{n: 0.0 for n in sizes}}
+    busy = {n: 0.0 for n in sizes}
+    cpu = {0: 0.0, **{n: 0.0 for n in sizes}}
+    with contextlib.ExitStack() as stack:
+        # "one process" is a plain one: this process hosts the clusters' schedulers and
+        # clients, whose event loops would take the interpreter lock from the chunks
+        plain = stack.enter_context(ProcessPoolExecutor(1, mp_context=get_context("spawn")))
+        plain.submit(_bench_chunk, 0, 2).result()
+        clients = {}
+        for n in sizes:
+            cluster = stack.enter_context(local_cluster(n))
+            clients[n] = stack.enter_context(Client(cluster))
+            clients[n].run(_bench_chunk, 0, 2)  # workers import and design before the clock
+        for r, chunks in enumerate(rounds):
+            order = [0, *sizes]
+            for n in (order if r % 2 == 0 else order[::-1]):
+                if n == 0:
+                    w, c = plain.submit(_in_process, chunks).result()
+                else:
+                    w, b, c = _on_cluster(clients[n], chunks)
+                    busy[n] += b
+                wall[n] += w
+                cpu[n] += c
+    out["single_process_steps_per_s"] = steps / wall[0]
+    out["single_process_steps_per_cpu_s"] = steps / cpu[0]
+    print_line(f"compiled batch kernel, one process: {steps / wall[0] / 1e6:.2f} M "
+               f"scenario-steps/s ({steps // _STEPS} scenarios x {_STEPS} samples in "
+               f"{wall[0]:.2f} s; {steps / cpu[0] / 1e6:.2f} M per CPU-second)")
+    for n in sizes:
+        out[f"dask_{n}_workers_steps_per_s"] = steps / wall[n]
+        out[f"dask_{n}_workers_steps_per_cpu_s"] = steps / cpu[n]
+        line = f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}: " \
+               f"{steps / wall[n] / 1e6:.2f} M scenario-steps/s ({wall[n]:.2f} s; " \
+               f"{steps / cpu[n] / 1e6:.2f} M per worker CPU-second)"
+        if n == 1:
+            # the same chunks one after the other: the wall time beyond the tasks' own is
+            # Dask's (scheduling, transfer); against this process, the whole difference
+            out["dask_overhead"] = wall[1] / busy[1] - 1.0
+            out["dask_overhead_vs_process"] = wall[1] / wall[0] - 1.0
+            line += f"; overhead {100 * out['dask_overhead']:+.1f} % over its tasks' time, " \
+                    f"{100 * out['dask_overhead_vs_process']:+.1f} % against one process"
+        print_line(line)
+
+
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -125,7 +206,6 @@ def run_bench(gains: Gains, scenarios: int = 1000, chunk: int = 250, workers: in
         Where the lines go.
     """
     from ...sim.batch import run_batch
-    from .runner import local_cluster
 
     out: dict[str, Any] = {"scenarios": scenarios, "chunk": chunk}
     load0 = os.getloadavg()[0]
@@ -137,40 +217,7 @@ def run_bench(gains: Gains, scenarios: int = 1000, chunk: int = 250, workers: in
     out["memory_mb_per_1000"] = max(_rss_mb() - rss0, 0.0) * 1000 / memory_scenarios
     print_line(f"memory per 1,000 scenarios in flight: {out['memory_mb_per_1000']:.1f} MB peak "
                f"RSS growth (a batch of {memory_scenarios}; process baseline {rss0:.0f} MB)")
-    t0, c0 = time.perf_counter(), time.process_time()
-    for a, b in bounds:
-        _bench_chunk(a, b)
-    single, cpu = time.perf_counter() - t0, time.process_time() - c0
-    out["single_process_steps_per_s"] = steps / single
-    out["single_process_steps_per_cpu_s"] = steps / cpu
-    print_line(f"compiled batch kernel, one process: {steps / single / 1e6:.2f} M "
-               f"scenario-steps/s ({scenarios} scenarios x {_STEPS} samples in {single:.2f} s; "
-               f"{steps / cpu / 1e6:.2f} M per CPU-second)")
-    if workers > 0:
-        from distributed import Client
-
-        for n in sorted({1, workers}):
-            with local_cluster(n) as cluster, Client(cluster) as client:
-                client.run(_bench_chunk, 0, 2)  # workers import and design before the clock
-                t0 = time.perf_counter()
-                tasks = client.gather([client.submit(_bench_chunk, a, b, pure=False)
-                                       for a, b in bounds])
-                wall = time.perf_counter() - t0
-            busy = sum(t[0] for t in tasks)
-            cpu_rate = steps / sum(t[1] for t in tasks)
-            out[f"dask_{n}_workers_steps_per_s"] = steps / wall
-            out[f"dask_{n}_workers_steps_per_cpu_s"] = cpu_rate
-            line = f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}: " \
-                   f"{steps / wall / 1e6:.2f} M scenario-steps/s ({wall:.2f} s; " \
-                   f"{cpu_rate / 1e6:.2f} M per worker CPU-second)"
-            if n == 1:
-                # the same chunks one after the other: the wall time beyond the tasks' own
-                # is Dask's (scheduling, transfer), and against this process's run
-                out["dask_overhead"] = wall / busy - 1.0
-                out["dask_overhead_vs_process"] = wall / single - 1.0
-                line += f"; overhead {100 * (wall / busy - 1):+.1f} % over its tasks' time, " \
-                        f"{100 * (wall / single - 1):+.1f} % against one process"
-            print_line(line)
+    _throughput(out, bounds, steps, sorted({1, workers}) if workers > 0 else [], print_line)
     t0 = time.perf_counter()
     ref = run_scenario(gains, bench_scenarios(1)[0])
     python_loop = (time.perf_counter() - t0) / len(ref.trace)

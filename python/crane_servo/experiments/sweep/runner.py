@@ -236,12 +236,13 @@ def _run_chunks(spec: SweepSpec, parts: Path, workers: int | None, scheduler: st
 
 
 def local_cluster(workers: int | None) -> Any:
-    """A ``LocalCluster`` of worker processes on the loopback, one thread each, no dashboard."""
+    """A ``LocalCluster`` of worker processes on the loopback, one thread each."""
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
+    # the scheduler's HTTP routes on a free loopback port (None still binds :8787)
     return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None)
+                        dashboard_address="127.0.0.1:0")
 
 
 def _on_dask(text: str, todo: Sequence[tuple[int, int]], workers: int | None,
