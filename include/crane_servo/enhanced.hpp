@@ -83,6 +83,9 @@ public:
         return true;
     }
 
+    // The samples of the profile (0: none planned).
+    std::uint32_t samples() const { return n_; }
+
     // a(i); 0 from i = n on.
     R at(std::uint32_t i) const
     {
@@ -111,6 +114,7 @@ public:
         gain_omega_ = gain_omega;
         gravity_ = gravity;
         ts_ = ts;
+        half_ts2_ = R(0.5) * ts * ts;  // the step's (0.5 Ts) Ts, once
     }
 
     void reset() { has_previous_ = false; }
@@ -126,7 +130,7 @@ public:
             return;
         }
         const R alpha = -(gravity_ * theta_ + command_ + R(2) * rope_speed * omega_) / rope;
-        const R theta_pred = theta_ + ts_ * omega_ + R(0.5) * ts_ * ts_ * alpha;
+        const R theta_pred = theta_ + ts_ * omega_ + half_ts2_ * alpha;
         const R omega_pred = omega_ + ts_ * alpha;
         const R innovation = y_theta - theta_pred;
         theta_ = theta_pred + gain_theta_ * innovation;
@@ -144,6 +148,7 @@ private:
     R gain_omega_{};
     R gravity_{};
     R ts_{};
+    R half_ts2_{};
     R theta_{};
     R omega_{};
     R command_{};
@@ -188,6 +193,7 @@ public:
         const std::uint32_t h0 = enhanced::shaping_half(rope, gravity, ts_);
         start_half_ = 4U * h0 <= t1_ ? h0 : 0U;
         start_end_ = 2U * start_half_;
+        catch_end_ = start_end_;  // until plan_catch_up
         // the windows [t - reach, t + reach) of the three steps (unsigned: t >= reach or 0)
         const std::uint32_t t[3] = {t1_, t2_, t3_};
         for (int i = 0; i < 3; ++i) {
@@ -214,8 +220,11 @@ public:
         const std::uint32_t start = correction_start_;
         if (j >= start) return correction_.at(j - start);
         R a;
-        if ((j >= lo_[0] && j < hi_[0]) || (j >= lo_[1] && j < hi_[1]) ||
-            (j >= lo_[2] && j < hi_[2])) {
+        // The windows are ordered (t1 <= t2 <= t3, one reach): only the last one j has
+        // entered can hold it.
+        const bool near_step =
+            j >= lo_[2] ? j < hi_[2] : (j >= lo_[1] ? j < hi_[1] : (j >= lo_[0] && j < hi_[0]));
+        if (near_step) {
             // h is kept while the rope stays in the interval that rounds to it
             if (!(rope >= rope_lo_ && rope < rope_hi_)) update_half(rope, gravity);
             const std::uint32_t h = half_;
@@ -230,8 +239,10 @@ public:
         if (start_half_ != 0U) {
             if (j < start_end_) {
                 a -= lagged_;
-            } else {
+            } else if (j < catch_end_) {
                 a += catch_up_.at(j - start_end_);
+            } else {
+                a += R(0);  // what at() gives after the catch-up (a -0 becomes +0, as there)
             }
         }
         return a;
@@ -252,8 +263,9 @@ public:
 
 private:
     // h = shaping_half(rope) and the ropes [g ((h - 1/2) Ts / (pi/2))^2,
-    // g ((h + 1/2) Ts / (pi/2))^2) that round to it.
-    void update_half(R rope, R gravity) const
+    // g ((h + 1/2) Ts / (pi/2))^2) that round to it. Out of line: rare (the rope leaves its
+    // interval), and its sqrt call would cost the per-step path register saves.
+    CRANE_SERVO_NOINLINE void update_half(R rope, R gravity) const
     {
         const std::uint32_t h = enhanced::shaping_half(rope, gravity, ts_);
         const R k = ts_ / static_cast<R>(enhanced::kQuarterPeriod);
@@ -285,6 +297,7 @@ private:
         const R dv = -lagged * (R(2) * h0) * ts_;
         const R dp = -lagged * ts_ * ts_ * h0 * (R(2) * h0 - R(1));
         (void)catch_up_.plan(n, ts_, dp, dv, R(0), R(0));
+        catch_end_ = start_end_ + catch_up_.samples();
     }
     CRANE_SERVO_NOINLINE void plan_correction(R a0)
     {
@@ -306,6 +319,7 @@ private:
     std::uint32_t lead_from_{0U};
     std::uint32_t start_half_{0U};
     std::uint32_t start_end_{0U};
+    std::uint32_t catch_end_{0U};  // end of the planned catch-up (start_end_ before)
     std::uint32_t reach_{0U};
     std::uint32_t lo_[3]{};
     std::uint32_t hi_[3]{};

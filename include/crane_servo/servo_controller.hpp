@@ -161,6 +161,10 @@ public:
         u = Axes<Voltage>::Zero();
         const Status ready = readiness();
         if (ready != Status::kOk) return ready;
+        if constexpr (kWithEnhanced) {
+            // straight to the enhanced law: run()'s register saves are the paper law's
+            if (enhanced_) return run_enhanced(reference_, y_x, y_l, y_theta, u);
+        }
         return run(reference_, y_x, y_l, y_theta, u);
     }
 
@@ -312,8 +316,14 @@ private:
     {
         constexpr bool kPlan = std::is_same<Source, LspbReference<S>>::value;
         const Measurement y = N::measurement(y_x, y_l, y_theta);
-        const std::uint32_t faults =
-            latched_faults_ != 0U ? (latched_faults_ | fault::kLatched) : check(y);
+        // Every measurement in range (a NaN fails each comparison; rope_min > 0 and the
+        // limits are finite, validated) is what check() passes: its bits only otherwise.
+        const bool plausible = num::abs(y_x) <= lit<Position>(kTravelLimit) &&
+                               y_l >= rope_min_ && y_l <= rope_max_ &&
+                               num::abs(y_theta) < swing_limit_;
+        const std::uint32_t faults = latched_faults_ != 0U
+                                         ? (latched_faults_ | fault::kLatched)
+                                         : (plausible ? 0U : check(y));
         if (faults != 0U) return fail(faults, y, source.held());
 
         // Step 1: the reference sample; the plan's travel acceleration, shaped with the

@@ -1,8 +1,9 @@
 // The enhanced mode (docs/enhanced_mode.md): its configuration rules, the shaped plan's
 // landing, offset-free tracking of an unknown constant load, the swing observer against the
-// backward difference of a quantised angle.
+// backward difference of a quantised angle, step 0 against the paper's checks.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -164,6 +165,73 @@ TYPED_TEST(EnhancedTest, ShapedPlanStartsSoftAndLandsExactly)
     EXPECT_NEAR(double(t.first_travel_accel), 0.75 * 0.0225, 1e-6);
     EXPECT_LT(double(t.max_travel_accel), 1.3 * 0.0225);
     EXPECT_TRUE(t.landed_exactly);
+}
+
+// Step 0 of the enhanced law takes a short path when every measurement is in range: the
+// outcome (status, fault bits) must be the paper's check, value for value, at the limits
+// (inclusive for the rope and |x|, exclusive for |theta|) and for NaN and infinities.
+TYPED_TEST(EnhancedTest, MeasurementChecksAreThePapers)
+{
+    using S = TypeParam;
+    const Config<S> enhanced = enhanced_config<S>();
+    Config<S> paper = crane_servo_test::paper_config<S>();
+    paper.correction = CorrectionMode::kSmooth;
+    const S inf = std::numeric_limits<S>::infinity();
+    const S nan = std::numeric_limits<S>::quiet_NaN();
+    const S l_min = enhanced.rope_min;
+    const S l_max = enhanced.rope_max;
+    const S lim = enhanced.swing_limit;
+    const S x_lim = S(crane_servo::kTravelLimit);
+    const S l0 = S(0.5) * (l_min + l_max);
+    struct Case {
+        S x, l, theta;
+        bool ok;
+    };
+    const Case cases[] = {
+        {S(0.1), l0, S(0.01), true},
+        {S(0.1), l_min, S(0), true},
+        {S(0.1), l_max, S(0), true},
+        {x_lim, l0, S(0), true},
+        {-x_lim, l0, S(0), true},
+        {S(0.1), l0, std::nextafter(lim, S(0)), true},
+        {S(0.1), l0, -std::nextafter(lim, S(0)), true},
+        {S(0.1), std::nextafter(l_min, S(0)), S(0), false},
+        {S(0.1), std::nextafter(l_max, inf), S(0), false},
+        {S(0.1), S(0), S(0), false},
+        {S(0.1), -l0, S(0), false},
+        {S(0.1), l0, lim, false},
+        {S(0.1), l0, -lim, false},
+        {std::nextafter(x_lim, inf), l0, S(0), false},
+        {-std::nextafter(x_lim, inf), l0, S(0), false},
+        {nan, l0, S(0), false},
+        {S(0.1), nan, S(0), false},
+        {S(0.1), l0, nan, false},
+        {inf, l0, S(0), false},
+        {S(0.1), inf, S(0), false},
+        {S(0.1), -inf, S(0), false},
+        {S(0.1), l0, inf, false},
+        {nan, inf, lim, false},
+        {-inf, S(0), nan, false},
+    };
+    int index = 0;
+    for (const Case& c : cases) {
+        std::uint32_t faults[2] = {0U, 0U};
+        Status status[2] = {Status::kOk, Status::kOk};
+        const Config<S>* configs[2] = {&paper, &enhanced};
+        for (int m = 0; m < 2; ++m) {
+            ServoController<S> ctl;
+            ASSERT_EQ(ctl.configure(*configs[m]), ConfigStatus::kOk);
+            ASSERT_EQ(ctl.reset(S(0.05), l0), Status::kOk);
+            Axes<S> u;
+            status[m] = ctl.step(c.x, c.l, c.theta, u);
+            faults[m] = ctl.signals().faults;
+        }
+        EXPECT_EQ(status[0], c.ok ? Status::kOk : Status::kFault) << index;
+        EXPECT_EQ(status[1], status[0]) << index;
+        EXPECT_EQ(faults[1], faults[0]) << index;
+        EXPECT_EQ(faults[0] == 0U, c.ok) << index;
+        ++index;
+    }
 }
 
 TEST(SwingObserver, BeatsTheBackwardDifferenceOfAQuantisedAngle)
