@@ -33,9 +33,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sweep-bench`` to the command line."""
     p = sub.add_parser("sweep-bench", help="closed-loop scenario-steps per second: batch "
                        "kernel, Dask local cluster, Python loop, solve_ivp, python-control")
-    p.add_argument("--scenarios", type=int, default=1000,
+    p.add_argument("--scenarios", type=int, default=2000,
                    help="scenarios of the batch measurements (5,600 steps each)")
-    p.add_argument("--chunk", type=int, default=250, help="scenarios per task")
+    p.add_argument("--chunk", type=int, default=125,
+                   help="scenarios per task (rounds of them keep both workers busy)")
     p.add_argument("--workers", type=int, default=2,
                    help="workers of the local cluster (0: no Dask measurement)")
     p.add_argument("--user-samples", type=int, default=100,

@@ -5,7 +5,7 @@ scenarios (the paper's four trips, stick-slip plant, encoder noise):
 
 - the compiled batch kernel in one plain process (:func:`crane_servo.sim.batch.run_batch`);
 - the same chunks on a Dask ``LocalCluster`` of 1 worker (its overhead against that process)
-  and of ``workers`` workers, in interleaved rounds (:func:`_throughput`);
+  and of ``workers`` workers (:func:`_throughput`);
 - today's per-sample Python loop (:func:`crane_servo.experiments.paper.run_scenario`);
 - the loop written the way users usually write it: ``scipy.integrate.solve_ivp`` over every
   sample, and python-control's ``input_output_response`` over every sample, both on the
@@ -117,44 +117,42 @@ def _on_cluster(client: Any, bounds: list[tuple[int, int]]) -> tuple[float, floa
     return time.perf_counter() - t0, sum(t[0] for t in tasks), sum(t[1] for t in tasks)
 
 
-def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, sizes: list[int],
+def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, workers: int,
                 print_line: Callable[[str], None]) -> None:
-    """The chunks in this process and on a ``LocalCluster`` of each of ``sizes`` workers.
+    """The chunks in one plain process, on a 1-worker and on a ``workers``-worker cluster.
 
     The speed of this machine's cores drifts by 10-20 % over seconds (a virtual machine on a
-    shared host: a tight floating-point loop alone varies so), so measurements taken one
-    after the other compare the drift as much as Dask. The chunks are therefore split into
-    rounds, and each round runs in this process and on each cluster back to back, in
-    alternating order: every figure is the sum over the same rounds.
+    shared host: a tight floating-point loop alone varies so), so two measurements taken one
+    after the other compare the drift as much as Dask. The plain process and the 1-worker
+    cluster (Dask's overhead) therefore take the chunks in rounds, back to back in
+    alternating order, each figure the sum over the same rounds. The larger cluster takes all
+    the chunks at once, as a sweep gives them.
     """
     from distributed import Client
 
     from .runner import local_cluster
 
-    # each round gives every worker of the largest cluster a chunk at least
-    n_rounds = max(1, min(_ROUNDS, len(bounds) // max(sizes, default=1)))
-    rounds = [bounds[r::n_rounds] for r in range(n_rounds)]
-    wall = {0: 0.0, **{n: 0.0 for n in sizes}}
-    busy = {n: 0.0 for n in sizes}
-    cpu = {0: 0.0, **{n: 0.0 for n in sizes}}
-    with contextlib.ExitStack() as stack:
-        # "one process" is a plain one: this process hosts the clusters' schedulers and
-        # clients, whose event loops would take the interpreter lock from the chunks
-        plain = stack.enter_context(ProcessPoolExecutor(1, mp_context=get_context("spawn")))
+    rounds = [bounds[r::_ROUNDS] for r in range(min(_ROUNDS, len(bounds)))]
+    wall = {0: 0.0, 1: 0.0}
+    cpu = {0: 0.0, 1: 0.0}
+    busy = 0.0
+    # "one process" is a plain one: this process hosts the clusters' schedulers and clients,
+    # whose event loops would take the interpreter lock from the chunks
+    with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as plain, \
+            local_cluster(1) if workers else contextlib.nullcontext() as cluster, \
+            Client(cluster) if workers else contextlib.nullcontext() as client:
         plain.submit(_bench_chunk, 0, 2).result()
-        clients = {}
-        for n in sizes:
-            cluster = stack.enter_context(local_cluster(n))
-            clients[n] = stack.enter_context(Client(cluster))
-            clients[n].run(_bench_chunk, 0, 2)  # workers import and design before the clock
+        if client is not None:
+            client.run(_bench_chunk, 0, 2)  # the worker imports and designs before the clock
         for r, chunks in enumerate(rounds):
-            order = [0, *sizes]
-            for n in (order if r % 2 == 0 else order[::-1]):
+            for n in ((0, 1) if r % 2 == 0 else (1, 0)):
                 if n == 0:
                     w, c = plain.submit(_in_process, chunks).result()
+                elif client is not None:
+                    w, b, c = _on_cluster(client, chunks)
+                    busy += b
                 else:
-                    w, b, c = _on_cluster(clients[n], chunks)
-                    busy[n] += b
+                    continue
                 wall[n] += w
                 cpu[n] += c
     out["single_process_steps_per_s"] = steps / wall[0]
@@ -162,27 +160,36 @@ def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, sizes: lis
     print_line(f"compiled batch kernel, one process: {steps / wall[0] / 1e6:.2f} M "
                f"scenario-steps/s ({steps // _STEPS} scenarios x {_STEPS} samples in "
                f"{wall[0]:.2f} s; {steps / cpu[0] / 1e6:.2f} M per CPU-second)")
-    for n in sizes:
-        out[f"dask_{n}_workers_steps_per_s"] = steps / wall[n]
-        out[f"dask_{n}_workers_steps_per_cpu_s"] = steps / cpu[n]
-        line = f"Dask LocalCluster, {n} worker{'s' if n > 1 else ''}: " \
-               f"{steps / wall[n] / 1e6:.2f} M scenario-steps/s ({wall[n]:.2f} s; " \
-               f"{steps / cpu[n] / 1e6:.2f} M per worker CPU-second)"
-        if n == 1:
-            # the same chunks one after the other: the wall time beyond the tasks' own is
-            # Dask's (scheduling, transfer); against this process, the whole difference
-            out["dask_overhead"] = wall[1] / busy[1] - 1.0
-            out["dask_overhead_vs_process"] = wall[1] / wall[0] - 1.0
-            line += f"; overhead {100 * out['dask_overhead']:+.1f} % over its tasks' time, " \
-                    f"{100 * out['dask_overhead_vs_process']:+.1f} % against one process"
-        print_line(line)
+    if not workers:
+        return
+    # the same chunks one after the other: the wall time beyond the tasks' own is Dask's
+    # (scheduling, transfer); against the plain process, the whole difference
+    out["dask_1_workers_steps_per_s"] = steps / wall[1]
+    out["dask_1_workers_steps_per_cpu_s"] = steps / cpu[1]
+    out["dask_overhead"] = wall[1] / busy - 1.0
+    out["dask_overhead_vs_process"] = wall[1] / wall[0] - 1.0
+    print_line(f"Dask LocalCluster, 1 worker: {steps / wall[1] / 1e6:.2f} M scenario-steps/s "
+               f"({wall[1]:.2f} s; {steps / cpu[1] / 1e6:.2f} M per worker CPU-second); "
+               f"overhead {100 * out['dask_overhead']:+.1f} % over its tasks' time, "
+               f"{100 * out['dask_overhead_vs_process']:+.1f} % against one process")
+    if workers > 1:
+        with local_cluster(workers) as cluster, Client(cluster) as client:
+            client.run(_bench_chunk, 0, 2)
+            w, b, c = _on_cluster(client, bounds)
+        key = f"dask_{workers}_workers"
+        out[f"{key}_steps_per_s"] = steps / w
+        out[f"{key}_steps_per_cpu_s"] = steps / c
+        out[f"{key}_busy"] = b / (workers * w)
+        print_line(f"Dask LocalCluster, {workers} workers: {steps / w / 1e6:.2f} M "
+                   f"scenario-steps/s ({w:.2f} s; {steps / c / 1e6:.2f} M per worker "
+                   f"CPU-second; workers busy {100 * b / (workers * w):.0f} % of the time)")
 
 
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_bench(gains: Gains, scenarios: int = 1000, chunk: int = 250, workers: int = 2,
+def run_bench(gains: Gains, scenarios: int = 2000, chunk: int = 125, workers: int = 2,
               user_samples: int = 100, memory_scenarios: int = 1000,
               print_line: Callable[[str], None] = print) -> dict:
     """Measure and print the throughput figures; return them as a dict.
@@ -217,7 +224,7 @@ def run_bench(gains: Gains, scenarios: int = 1000, chunk: int = 250, workers: in
     out["memory_mb_per_1000"] = max(_rss_mb() - rss0, 0.0) * 1000 / memory_scenarios
     print_line(f"memory per 1,000 scenarios in flight: {out['memory_mb_per_1000']:.1f} MB peak "
                f"RSS growth (a batch of {memory_scenarios}; process baseline {rss0:.0f} MB)")
-    _throughput(out, bounds, steps, sorted({1, workers}) if workers > 0 else [], print_line)
+    _throughput(out, bounds, steps, workers, print_line)
     t0 = time.perf_counter()
     ref = run_scenario(gains, bench_scenarios(1)[0])
     python_loop = (time.perf_counter() - t0) / len(ref.trace)
