@@ -54,9 +54,8 @@ int32_t cs_sim_plant_step(const cs_sim_plant* p, double* y, double ux, double ul
 long cs_sim_advance(size_t n, const cs_sim_plant* plants, void** ctl, cs_sim_state* states,
                     const cs_sim_trip* trips, int32_t n_trips, double ts, int32_t n_final,
                     int32_t n_correction, cs_sim_normal_fn normal, void* const* bitgens,
-                    size_t steps, cs_sim_sum* sums,
-                    double* leaves, cs_sim_metrics* metrics, double* y, double* u,
-                    int32_t* status)
+                    size_t steps, cs_sim_sum* sums, double* leaves, cs_sim_metrics* metrics,
+                    double* y, double* u, int32_t* status)
 {
     if (plants == nullptr || ctl == nullptr || states == nullptr || trips == nullptr ||
         sums == nullptr || leaves == nullptr || metrics == nullptr || y == nullptr ||
@@ -64,9 +63,8 @@ long cs_sim_advance(size_t n, const cs_sim_plant* plants, void** ctl, cs_sim_sta
         return -1;
     }
     for (size_t i = 0; i < n; ++i) {  // refused before anything moves
-        if (plants[i].noisy && (normal == nullptr || bitgens == nullptr || bitgens[i] == nullptr)) {
-            return -1;
-        }
+        const bool drawable = normal != nullptr && bitgens != nullptr && bitgens[i] != nullptr;
+        if (plants[i].noisy && !drawable) return -1;
     }
     const int32_t n_trip = n_final + n_correction;
     const size_t leaves_size = cs_sim_leaves_size(n_final, n_correction);

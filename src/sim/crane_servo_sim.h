@@ -116,9 +116,8 @@ CS_SIM_API long cs_sim_advance(size_t n, const cs_sim_plant* plants, void** ctl,
                                cs_sim_state* states, const cs_sim_trip* trips, int32_t n_trips,
                                double ts, int32_t n_final, int32_t n_correction,
                                cs_sim_normal_fn normal, void* const* bitgens, size_t steps,
-                               cs_sim_sum* sums,
-                               double* leaves, cs_sim_metrics* metrics, double* y, double* u,
-                               int32_t* status);
+                               cs_sim_sum* sums, double* leaves, cs_sim_metrics* metrics,
+                               double* y, double* u, int32_t* status);
 /* Doubles of `leaves` per scenario: the block sums of both axes' squared errors of a trip. */
 CS_SIM_API size_t cs_sim_leaves_size(int32_t n_final, int32_t n_correction);
 
