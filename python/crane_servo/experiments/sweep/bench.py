@@ -21,7 +21,7 @@ import resource
 import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from ..paper import Scenario, run_scenario
 __all__ = ["bench_scenarios", "run_bench"]
 
 _STEPS = 4 * 1400  # samples of the paper's four trips
-_ROUNDS = 4  # of the interleaved process / cluster measurements
+_ROUNDS = 16  # of the interleaved process / 1-worker measurements: short, so the drift cancels
 
 
 def bench_scenarios(n: int, offset: int = 0) -> list[Scenario]:
@@ -117,6 +117,27 @@ def _on_cluster(client: Any, bounds: list[tuple[int, int]]) -> tuple[float, floa
     return time.perf_counter() - t0, sum(t[0] for t in tasks), sum(t[1] for t in tasks)
 
 
+@contextlib.contextmanager
+def _worker_environment() -> Iterator[None]:
+    """This process's environment with the variables Dask's nanny gives its workers
+    (``distributed.nanny.pre-spawn-environ``: single-threaded BLAS, malloc trimming), so that
+    a process spawned meanwhile differs from a worker only by Dask."""
+    import dask
+    import distributed  # noqa: F401  (its import loads the distributed.* configuration)
+
+    extra = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
+    saved = {k: os.environ.get(k) for k in extra}
+    os.environ.update(extra)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, workers: int,
                 print_line: Callable[[str], None]) -> None:
     """The chunks in one plain process, on a 1-worker and on a ``workers``-worker cluster.
@@ -141,7 +162,8 @@ def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, workers: i
     with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as plain, \
             local_cluster(1) if workers else contextlib.nullcontext() as cluster, \
             Client(cluster) if workers else contextlib.nullcontext() as client:
-        plain.submit(_bench_chunk, 0, 2).result()
+        with _worker_environment():  # spawned now: the environment a Dask worker gets
+            plain.submit(_bench_chunk, 0, 2).result()
         if client is not None:
             client.run(_bench_chunk, 0, 2)  # the worker imports and designs before the clock
         for r, chunks in enumerate(rounds):
