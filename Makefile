@@ -27,10 +27,12 @@ install: $(VENV)/.installed
 demo: install
 	$(CLI) paper --out out/paper
 
-# Every benchmark, each printing its figures: controller step and plant, HIL over the pty
+# Every benchmark, each printing its figures: controller step and plant, the firmware images'
+# instructions per step and sizes (with the enhanced mode's M4F image), HIL over the pty
 # (lockstep + real time), RT-DAC (codec, UDP exchange, real-time run), sweep throughput.
 bench: install
 	$(CLI) bench
+	$(CLI) budget --enhanced
 	$(CLI) hil --firmware host --bench
 	$(CLI) rtdac --bench
 	$(CLI) sweep-bench
