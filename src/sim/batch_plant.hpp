@@ -118,10 +118,10 @@ public:
         return Args{ux, ul, fx, fl, mx != 0, ml != 0};
     }
 
-    // integrators.rk4_fixed, n = 1, on the mode's flow (stick-slip) ...
+    // one integrators.rk4_fixed substep on the mode's flow (stick-slip)
     void rk4_mode(const double* y, double h, const Args& a, double* out) const
     {
-        rk4(y, h, 1, out, [&](const double* z, double* d) { rhs(z, a, d); });
+        rk4(y, h, out, [&](const double* z, double* d) { rhs(z, a, d); });
     }
 
     // CranePlant._limits (u already finite: it comes from the controller)
@@ -216,29 +216,21 @@ private:
         r2 = p_->kl * ul - p_->bl * vl + p_->mcl * cent;
     }
 
-    // integrators.rk4_fixed
+    // one integrators.rk4_fixed substep (step_lanes has the lanes' copy of it)
     template <typename F>
-    static void rk4(const double* y, double h, int n, double* out, F f)
+    static void rk4(const double* y, double h, double* out, F f)
     {
-        double y0[6], a[6], b[6], c[6], d[6], t[6];
-        for (int i = 0; i < 6; ++i) {
-            y0[i] = y[i];
-        }
+        double a[6], b[6], c[6], d[6], t[6];
         const double h2 = 0.5 * h;
         const double h6 = h / 6.0;
-        for (int k = 0; k < n; ++k) {
-            f(y0, a);
-            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h2 * a[i];
-            f(t, b);
-            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h2 * b[i];
-            f(t, c);
-            for (int i = 0; i < 6; ++i) t[i] = y0[i] + h * c[i];
-            f(t, d);
-            for (int i = 0; i < 6; ++i) y0[i] += h6 * (a[i] + 2.0 * (b[i] + c[i]) + d[i]);
-        }
-        for (int i = 0; i < 6; ++i) {
-            out[i] = y0[i];
-        }
+        f(y, a);
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + h2 * a[i];
+        f(t, b);
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + h2 * b[i];
+        f(t, c);
+        for (int i = 0; i < 6; ++i) t[i] = y[i] + h * c[i];
+        f(t, d);
+        for (int i = 0; i < 6; ++i) out[i] = y[i] + h6 * (a[i] + 2.0 * (b[i] + c[i]) + d[i]);
     }
 
     // ---- stick-slip (friction.StickSlip) ----------------------------------------------------
@@ -506,7 +498,9 @@ inline void Plant::step_lanes(int count, const Plant* const* plants, double* con
             active[m++] = l;
             if (plants[l]->p_->friction == 1) args[l] = runs[l].prepare(y[l]);
         }
-        // integrators.rk4_fixed's substep, lane by lane within each stage
+        // rk4()'s substep, lane by lane within each stage: the same operations, written out
+        // on the local arrays (one function for both, through pointers, measured 4-6 % slower
+        // in two paired runs)
         double k1[kLanes][6], k2[kLanes][6], k3[kLanes][6], k4[kLanes][6], t[kLanes][6];
         const auto f = [&](int l, const double* z, double* d) {
             if (plants[l]->p_->friction == 1) {
