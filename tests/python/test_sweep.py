@@ -266,3 +266,21 @@ def test_cli_sweep_bench_prints_the_figures(capsys, tmp_path) -> None:
                 "dask_2_workers_steps_per_s"):
         assert math.isfinite(got[key]) and got[key] > 0
     assert math.isfinite(got["dask_overhead_vs_process"])
+    assert 0.0 <= got["dask_2_workers_other_cpu"] < 1.0  # a share of the machine's CPU
+
+
+def test_the_local_cluster_runs_its_workers_quiet() -> None:
+    # SWEEP_CLUSTER_CONFIG reaches the worker processes (through their nannies) and the
+    # scheduler, and this process's configuration is Dask's own again afterwards
+    import dask
+    from distributed import Client
+
+    from crane_servo.experiments.sweep.runner import SWEEP_CLUSTER_CONFIG, local_cluster
+
+    before = {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG}
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        seen = client.run(lambda: {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG})
+        callbacks = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
+    assert list(seen.values()) == [SWEEP_CLUSTER_CONFIG]
+    assert not any("profile" in name for name in next(iter(callbacks.values())))
+    assert {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG} == before

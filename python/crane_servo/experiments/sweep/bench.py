@@ -48,14 +48,22 @@ def bench_scenarios(n: int, offset: int = 0) -> list[Scenario]:
 
 def _bench_chunk(start: int, stop: int) -> tuple[float, float]:
     """A Dask task: run scenarios ``start..stop-1`` of :func:`bench_scenarios`; its wall and
-    CPU seconds."""
+    CPU seconds (its own thread's: a worker's other threads are Dask's)."""
     from ...sim.batch import run_batch
     from .runner import _gains
 
     gains = _gains()
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0 = time.perf_counter(), time.thread_time()
     run_batch(gains, bench_scenarios(stop - start, start))
-    return time.perf_counter() - t0, time.process_time() - c0
+    return time.perf_counter() - t0, time.thread_time() - c0
+
+
+def _machine_busy() -> float:
+    """CPU seconds this machine has been busy, all processes and cores (psutil)."""
+    import psutil
+
+    t = psutil.cpu_times()
+    return t.user + t.nice + t.system + getattr(t, "irq", 0.0) + getattr(t, "softirq", 0.0)
 
 
 def _user_loop(gains: Gains, samples: int, integrate: Callable[..., np.ndarray]) -> float:
@@ -103,10 +111,10 @@ def _control_step_factory() -> Callable[..., np.ndarray]:
 
 def _in_process(bounds: list[tuple[int, int]]) -> tuple[float, float]:
     """Wall and CPU seconds of the chunks run one after the other in this process."""
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0, c0 = time.perf_counter(), time.thread_time()
     for a, b in bounds:
         _bench_chunk(a, b)
-    return time.perf_counter() - t0, time.process_time() - c0
+    return time.perf_counter() - t0, time.thread_time() - c0
 
 
 def _on_cluster(client: Any, bounds: list[tuple[int, int]]) -> tuple[float, float, float]:
@@ -191,20 +199,26 @@ def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, workers: i
     out["dask_overhead"] = wall[1] / busy - 1.0
     out["dask_overhead_vs_process"] = wall[1] / wall[0] - 1.0
     print_line(f"Dask LocalCluster, 1 worker: {steps / wall[1] / 1e6:.2f} M scenario-steps/s "
-               f"({wall[1]:.2f} s; {steps / cpu[1] / 1e6:.2f} M per worker CPU-second); "
+               f"({wall[1]:.2f} s; {steps / cpu[1] / 1e6:.2f} M per task CPU-second); "
                f"overhead {100 * out['dask_overhead']:+.1f} % over its tasks' time, "
                f"{100 * out['dask_overhead_vs_process']:+.1f} % against one process")
     if workers > 1:
         with local_cluster(workers) as cluster, Client(cluster) as client:
             client.run(_bench_chunk, 0, 2)
+            m0 = _machine_busy()
             w, b, c = _on_cluster(client, bounds)
+            # what the machine did besides the tasks' own threads: the cluster's servers (and
+            # anything else running), which take their CPU from the tasks when cores are few
+            rest = max(_machine_busy() - m0 - c, 0.0) / ((os.cpu_count() or 1) * w)
         key = f"dask_{workers}_workers"
         out[f"{key}_steps_per_s"] = steps / w
         out[f"{key}_steps_per_cpu_s"] = steps / c
         out[f"{key}_busy"] = b / (workers * w)
+        out[f"{key}_other_cpu"] = rest
         print_line(f"Dask LocalCluster, {workers} workers: {steps / w / 1e6:.2f} M "
-                   f"scenario-steps/s ({w:.2f} s; {steps / c / 1e6:.2f} M per worker "
-                   f"CPU-second; workers busy {100 * b / (workers * w):.0f} % of the time)")
+                   f"scenario-steps/s ({w:.2f} s; {steps / c / 1e6:.2f} M per task CPU-second; "
+                   f"workers busy {100 * b / (workers * w):.0f} % of the time; the machine "
+                   f"busy besides the tasks {100 * rest:.1f} %)")
 
 
 def _rss_mb() -> float:

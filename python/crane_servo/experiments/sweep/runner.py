@@ -32,8 +32,8 @@ from ..metrics import TripMetrics
 from .sampling import sample_table, scenario_for
 from .spec import SweepSpec, parse_spec
 
-__all__ = ["METRICS", "SweepRun", "chunk_bounds", "run_chunk", "run_sweep",
-           "read_results"]
+__all__ = ["METRICS", "SWEEP_CLUSTER_CONFIG", "SweepRun", "chunk_bounds", "local_cluster",
+           "run_chunk", "run_sweep", "read_results"]
 
 #: The per-scenario metrics: the worst (largest) value over the trips of each trip figure.
 METRICS = tuple(f.name for f in fields(TripMetrics) if f.name != "trip")
@@ -235,14 +235,34 @@ def _run_chunks(spec: SweepSpec, parts: Path, workers: int | None, scheduler: st
     return SweepRun(len(todo), reused, len(bounds), time.perf_counter() - t0, complete)
 
 
+#: The Dask settings of the sweeps' ``LocalCluster``. A task is one long C call, so whatever the
+#: cluster's servers do meanwhile only takes CPU from it: an idle 2-worker cluster with Dask's
+#: defaults keeps 6-10 % of this 2-core machine busy, with these 1-2 %.
+SWEEP_CLUSTER_CONFIG = {
+    # the statistical profiler: a stack sample of every thread 100 times a second (under the
+    # interpreter lock); of a task that is one C call it has nothing to tell
+    "distributed.worker.profile.enabled": False,
+    # the dashboard's CPU, memory and network figures, twice a second in every server
+    "distributed.admin.system-monitor.interval": "5s",
+    # the watchdog of blocked event loops, 50 times a second in every server
+    "distributed.admin.tick.interval": "500ms",
+    # the memory limits' check, 10 times a second (a chunk of 1,000 scenarios holds ~5 MB)
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 def local_cluster(workers: int | None) -> Any:
-    """A ``LocalCluster`` of worker processes on the loopback, one thread each."""
+    """A ``LocalCluster`` of worker processes on the loopback, one thread each, with
+    :data:`SWEEP_CLUSTER_CONFIG` (the nannies hand the workers the configuration they were
+    created with)."""
+    import dask
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
-    # the scheduler's HTTP routes on a free loopback port (None still binds :8787)
-    return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address="127.0.0.1:0")
+    with dask.config.set(SWEEP_CLUSTER_CONFIG):
+        # the scheduler's HTTP routes on a free loopback port (None still binds :8787)
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                            host="127.0.0.1", dashboard_address="127.0.0.1:0")
 
 
 def _on_dask(text: str, todo: Sequence[tuple[int, int]], workers: int | None,
