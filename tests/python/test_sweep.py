@@ -270,8 +270,8 @@ def test_cli_sweep_bench_prints_the_figures(capsys, tmp_path) -> None:
 
 
 def test_the_local_cluster_runs_its_workers_quiet() -> None:
-    # SWEEP_CLUSTER_CONFIG reaches the worker processes (through their nannies) and the
-    # scheduler, and this process's configuration is Dask's own again afterwards
+    # SWEEP_CLUSTER_CONFIG reaches the worker processes (through their nannies), and this
+    # process's configuration is what it was before, afterwards
     import dask
     from distributed import Client
 
