@@ -192,26 +192,43 @@ def test_real_time_run_ends_safely():
 
 def test_sigint_mid_run_leaves_pwm_zero(tmp_path: Path):
     board = paper_board(PROFILE, record=True)
+    # the board itself sends the Ctrl-C, as it applies write 300 and before it answers: the
+    # run is interrupted at that write however fast it goes (lockstep, ~5 s in all)
+    child: list[subprocess.Popen] = []
+    handle = board.handle
+
+    def handle_and_interrupt(data: bytes) -> bytes | None:
+        reply = handle(data)
+        if board.samples == 300 and child:
+            child.pop().send_signal(signal.SIGINT)
+        return reply
+
+    board.handle = handle_and_interrupt  # type: ignore[method-assign]
     env = dict(os.environ)  # the same crane_servo as this process imports
+    # the child gets a terminal's Ctrl-C: a shell without job control starts its background
+    # jobs (a CI script's `make test &`) with SIGINT ignored, an ignored signal stays ignored
+    # across exec, and Python then installs no KeyboardInterrupt handler; a handler here
+    # becomes the default action in the child
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     with UdpBoardServer(board) as server:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "crane_servo", "rtdac", "--backend", "udp", "--port",
-             str(server.port), "--out", str(tmp_path / "out")], env=env,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
-            deadline = time.monotonic() + 60
-            while board.samples < 300 and time.monotonic() < deadline and proc.poll() is None:
-                time.sleep(0.005)
-            assert board.samples >= 300, proc.communicate(timeout=30)
-            proc.send_signal(signal.SIGINT)
-            out, err = proc.communicate(timeout=30)
+            proc = subprocess.Popen(
+                [sys.executable, "-m", "crane_servo", "rtdac", "--backend", "udp", "--port",
+                 str(server.port), "--out", str(tmp_path / "out")], env=env,
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+        child.append(proc)
+        try:
+            out, err = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait(timeout=10)
+    assert not child, "the run ended before its 300th write"
     assert proc.returncode == 1, (out, err)
     assert "interrupted" in out
-    assert board.samples < 5600  # stopped mid-run
+    assert 300 <= board.samples < 5600  # stopped mid-run
     assert board.last_write.all_pwm_zero
     assert (tmp_path / "out" / "summary.json").is_file()
 
