@@ -5,22 +5,40 @@ BUILD     ?= build/cpp
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
 PY        := $(VENV)/bin/python
 CLI       := $(VENV)/bin/crane-servo
+LOCK      := requirements/lock.txt
 SOURCES   := $(shell find python include src cmake firmware_sim -type f -not -name '*.pyc' 2>/dev/null) \
              CMakeLists.txt pyproject.toml
 
-.PHONY: all demo test ctest pytest system install bench sweep fuzz clean docs
+.PHONY: all demo test ctest pytest system install lock bench sweep fuzz clean docs
 
 all: test
 
 system:
 	@scripts/install_system_packages.sh
 
-# The package (and with it the C library, built by scikit-build-core) in a virtual environment.
-$(VENV)/.installed: $(SOURCES) | system
+# The package (and with it the C library, built by scikit-build-core) in a virtual environment:
+# first the locked versions, hashes checked, then the package itself built against them without
+# build isolation (pip cannot hash-check a local folder, hence the second call).
+PIP_INSTALL := -m pip install --quiet --disable-pip-version-check
+$(VENV)/.installed: $(SOURCES) $(LOCK) | system
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet '.[test]'
+	@echo "installing locked Python packages ($$(grep -c '^[a-z0-9]' $(LOCK))) into $(VENV)"
+	@$(PY) $(PIP_INSTALL) --require-hashes -r $(LOCK)
+	@echo "building crane_servo (C library, CMake) into $(VENV)"
+	@$(PY) $(PIP_INSTALL) --no-deps --no-build-isolation .
 	@touch $@
+
+# Refresh $(LOCK) to the newest versions pyproject.toml's ranges allow: the dependencies, the
+# test extra and the wheel's build requirements, for this Python and platform (3.11, Linux).
+# After `system`, so that scikit-build-core finds Debian's CMake and Ninja and asks for neither
+# from PyPI. pip-tools runs from a venv of its own, at a fixed version.
+LOCK_TOOLS := build/lock-tools
+lock: | system
+	@test -x $(LOCK_TOOLS)/bin/pip-compile || { $(PYTHON) -m venv $(LOCK_TOOLS) && \
+	  $(LOCK_TOOLS)/bin/python $(PIP_INSTALL) 'pip-tools==7.7.0'; }
+	CUSTOM_COMPILE_COMMAND="make lock" $(LOCK_TOOLS)/bin/pip-compile --quiet --upgrade \
+	  --generate-hashes --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links \
+	  --extra test --build-deps-for wheel -o $(LOCK) pyproject.toml
 
 install: $(VENV)/.installed
 

@@ -2,11 +2,11 @@
 # Install the Debian packages the project builds and tests with, only those missing.
 set -euo pipefail
 packages=(
-  cmake make g++ libeigen3-dev libgtest-dev
+  cmake ninja-build make g++ libeigen3-dev libgtest-dev
   gcc-arm-none-eabi binutils-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   qemu-system-arm
   clang libclang-rt-14-dev
-  doxygen libusb-1.0-0
+  doxygen libjs-mathjax libusb-1.0-0
   python3 python3-venv python3-pip
 )
 missing=()
