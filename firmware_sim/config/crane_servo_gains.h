@@ -3,6 +3,8 @@
  *
  * Controller configuration for Ts = 0.01 s, k_theta = 0.2 m/s,
  * t_f = 900 samples, t_p = 500 samples.
+ * Law: paper, t_p correction: paper; configuration hash
+ * 0xf0a0b016709518d1 (what the firmware's hello reports).
  *   travel: eig(A-BK) = [0.88+0j, 0.62+0j], eig(A-LC) = [0.231578+0.276975j, 0.231578-0.276975j]
  *   hoist: eig(A-BK) = [0.74+0j, 0.73+0j], eig(A-LC) = [0.108313+0.208526j, 0.108313-0.208526j]
  */
@@ -37,8 +39,8 @@ CRANE_SERVO_GAINS_STORAGE cs_config_d crane_servo_gains_d = {
         1.2512823658164889, /* bd */
         2603.043842160678, /* k_pos */
         216.6357596354127, /* k_vel */
-        1.416346481045286, /* l_pos */
-        49.652040898791874, /* l_vel */
+        1.4163464810452417, /* l_pos */
+        49.65204089878371, /* l_vel */
         0.0004875, /* c */
         0.0023, /* alpha1 */
         0.0021, /* alpha2 */
@@ -52,8 +54,8 @@ CRANE_SERVO_GAINS_STORAGE cs_config_d crane_servo_gains_d = {
         1.265274409925726, /* bd */
         3963.0025510276632, /* k_pos */
         123.84390444266776, /* k_vel */
-        1.4727493364089779, /* l_pos */
-        38.11162969584143, /* l_vel */
+        1.472749336415277, /* l_pos */
+        38.11162969640469, /* l_vel */
         0.00017549999999999998, /* c */
         0.0013, /* alpha1 */
         0.0014, /* alpha2 */

@@ -54,7 +54,7 @@ int main() {
 
 
 TS = 0.01
-#: Table I (DESIGN.md section 2) and the paper's poles: what a, b, bd and K must come from.
+#: Table I (docs/paper_readings.md) and the paper's poles: what a, b, bd and K must come from.
 TABLE_I = {"travel": (75e-4, 96.3e-3, 14e-4, (0.62, 0.88)),
            "hoist": (66e-4, 24.55e-2, 14e-4, (0.73, 0.74))}
 AXES = ("travel", "hoist")
@@ -169,14 +169,29 @@ def test_generated_header_is_valid_c_and_holds_the_gains(gains, tmp_path, requir
     np.testing.assert_allclose(got, expected, rtol=3e-14)
 
 
-def test_committed_firmware_gains_header_is_up_to_date(gains):
-    """firmware_sim/config/crane_servo_gains.h is what `crane-servo design` writes today."""
+def test_committed_firmware_gains_are_a_design_of_today_within_its_rounding(gains):
+    """firmware_sim/config holds the paper's firmware configuration as designed on one machine.
+
+    A design on another machine must not have to equal it bit for bit, only within what the
+    design's arithmetic can round: the observer gains come from the DARE refined in long
+    double (relative condition of L in its inputs at most 3, measured by central differences
+    in test_design.py), the rest from closed forms and scipy's expm (a few u). Both rounded to
+    a double: 64 u (1.4e-14) covers that on a platform whose long double is a double; the
+    float block can differ by one float ulp where a double lies on a rounding boundary.
+    """
     from pathlib import Path
 
-    committed = Path(__file__).resolve().parents[2] / "firmware_sim" / "config" / \
-        "crane_servo_gains.h"
+    from crane_servo.target.image_gains import image_config
     from crane_servo.target.pil import default_config
 
-    firmware = dataclasses.replace(gains, config=default_config())  # the paper's t_p correction
-    assert committed.read_text() == render_header(firmware), \
-        "regenerate: render_header(design() with pil.default_config()) into firmware_sim/config"
+    committed = image_config(Path(__file__).resolve().parents[2] / "firmware_sim" / "config")
+    fresh = default_config()
+    u = np.finfo(float).eps / 2
+    for name in ("travel", "hoist"):
+        c, f = getattr(committed, name), getattr(fresh, name)
+        for field in dataclasses.fields(c):
+            a, b = getattr(c, field.name), getattr(f, field.name)
+            assert abs(a - b) <= 64 * u * abs(b), f"{name}.{field.name}: {a!r} vs {b!r}"
+    same = committed.replace(travel=fresh.travel, hoist=fresh.hoist)
+    assert same == fresh  # every other field is a constant of the paper, exactly
+

@@ -1,6 +1,6 @@
 """Gain design against the paper, checked by computations that do not use the design's code.
 
-Table I, the poles and Table III are typed here from DESIGN.md section 2, the ZOH model is the
+Table I, the poles and Table III are typed here from docs/paper_readings.md, the ZOH model is the
 closed form ``a = exp(-B Ts / J)``, ``b = K (1 - a) / B``, ``bd = (1 - a) / B`` (eqs 9-12),
 and every gain the controller is configured with is checked against that model: poles by
 numpy's eigenvalues, K by the closed-form 2x2 pole placement, L by the error covariance it
@@ -29,7 +29,7 @@ from crane_servo.model.params import paper_crane
 
 TS = 0.01
 COUNTS = 4096
-#: Table I as DESIGN.md section 2 reads it.
+#: Table I as docs/paper_readings.md reads it.
 TABLE_I = {
     "travel": dict(J=75e-4, B=96.3e-3, r_g=13e-3, R_p=37.5e-3, K=14e-4, alpha1=23e-4,
                    alpha2=21e-4),
@@ -46,7 +46,7 @@ EPS = np.finfo(float).eps
 
 
 def zoh(axis: str) -> tuple[float, float, float]:
-    """DESIGN.md's closed form of the ZOH velocity loop."""
+    """The closed form of the ZOH velocity loop (docs/paper_readings.md)."""
     p = TABLE_I[axis]
     a = math.exp(-p["B"] * TS / p["J"])
     return a, p["K"] * (1 - a) / p["B"], (1 - a) / p["B"]
@@ -129,7 +129,7 @@ def test_block_diagonal_loop_has_the_four_poles_in_the_papers_order(gains):
 @pytest.mark.parametrize("axis, modulus", [("travel", 0.36), ("hoist", 0.23)])
 def test_observer_is_faster_than_the_loop_as_the_readme_says(gains, axis, modulus):
     """|eig(A - L C)| is 0.361 / 0.235 (README "Readings of the paper": |0.36|, |0.23|, i.e.
-    to +-0.005), below the loop's smallest pole 0.62 / 0.73 (DESIGN.md: faster)."""
+    to +-0.005), below the loop's smallest pole 0.62 / 0.73 (docs/paper_readings.md: faster)."""
     m = model(axis)
     _, l_gain = gains_of(gains.config, axis)
     radius = np.abs(np.linalg.eigvals(m["A"] - l_gain @ m["C"]))
@@ -194,6 +194,46 @@ def test_predictor_kalman_gain_of_a_scalar_system_is_the_quadratic_root(a, q, r)
     got = predictor_kalman_gain(np.array([[a]]), np.array([[1.0]]), np.array([[q]]),
                                 np.array([[r]]))
     assert float(got[0, 0]) == pytest.approx(a * p / (p + r), rel=1e-13)
+
+
+#: The paper's observer gains (l_pos, l_vel) from the DARE solved to 50 digits (mpmath: the
+#: Riccati recursion from scipy's solution, 300 steps at mp.dps = 50, same double inputs).
+EXACT_L = {"travel": ("1.4163464810452417206", "49.652040898783706901"),
+           "hoist": ("1.4727493364152770623", "38.111629696404692548")}
+
+
+@pytest.mark.parametrize("axis", ["travel", "hoist"])
+def test_observer_gain_is_the_dares_correctly_rounded(gains, axis):
+    """scipy's DARE alone is 4e-12 off on the hoist (its pencil is badly scaled: R = q^2/12);
+    the long double refinement gives the exact gain to within one ulp."""
+    L = getattr(gains, axis).L.ravel()
+    for got, exact in zip(L, EXACT_L[axis]):
+        assert abs(got - float(exact)) <= math.ulp(got), (got, exact)
+
+
+def test_the_design_does_not_depend_on_the_blas_kernel():
+    """The same gains, bit for bit, whichever kernel OpenBLAS picks (each kernel here is one a
+    CPU of this kind may get: generic SSE3, AVX2) and with one thread."""
+    import os
+    import platform
+    import subprocess
+    import sys
+
+    script = ("from crane_servo.design.gains import design\n"
+              "print(design().config.to_json())")
+    kernels = ["Prescott", "Haswell"] if platform.machine() in ("x86_64", "AMD64") else \
+        ["ARMV8"]
+    settings = [{"OPENBLAS_CORETYPE": k} for k in kernels] + [{"OPENBLAS_NUM_THREADS": "1"}]
+    outputs = set()
+    for extra in settings:
+        env = {k: v for k, v in os.environ.items()
+               if k not in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS")}
+        env.update(extra)
+        run = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                             text=True, timeout=120, check=False)
+        assert run.returncode == 0, (extra, run.stderr[-500:])
+        outputs.add(run.stdout)
+    assert len(outputs) == 1
 
 
 @pytest.mark.parametrize("axis", AXES)

@@ -85,7 +85,8 @@ def test_outputs_are_written(runs, gains, tmp_path):
     assert summary["backend"] == "library" and summary["scalar"] == "double"
     trace = Trace.from_csv(out / "trace_swing_control.csv")
     assert trace.columns == TRACE_COLUMNS and len(trace) == 4 * 1400
-    for name in ("gains.json", "crane_servo_gains.h", "trace_no_swing_control.csv"):
+    for name in ("gains_swing_control.json", "crane_servo_gains_no_swing_control.h",
+                 "trace_no_swing_control.csv"):
         assert (out / name).stat().st_size > 0
 
 

@@ -139,13 +139,17 @@ def _header_fields(block: str) -> dict[str, float]:
             for value, name in re.findall(r"^\s*([-0-9.eE+]+)u?, /\* (\w+) \*/", block, re.M)}
 
 
-def test_default_config_is_what_the_firmware_is_built_with():
-    """The PIL compares each image with the host library configured by default_config(): it
-    must be the double configuration of the firmware's committed header, field by field."""
-    text = (REPO / "firmware_sim" / "config" / "crane_servo_gains.h").read_text()
+def test_an_image_is_compared_with_the_configuration_it_was_built_from(images):
+    """The PIL compares each image with the host library configured by the image's own
+    gains.json (copied beside the ELF by the firmware's CMake): the double configuration of
+    the header it was built with, field by field."""
+    from crane_servo.target.image_gains import image_config
+
+    image = images("posix-float")
+    text = (image.build_dir / "gains" / "crane_servo_gains.h").read_text()
     block = text[text.index("cs_config_d crane_servo_gains_d"):]
     top, travel, hoist = re.split(r"^\s*\{$", block[:block.index("};")], flags=re.M)[:3]
-    config = pil.default_config()
+    config = image_config(image)
     expected = {k: float(v) for k, v in config.to_dict().items()
                 if not isinstance(v, dict) and k not in ("correction", "mode")}
     assert _header_fields(top) == expected
@@ -275,13 +279,18 @@ def test_budget_command_prints_the_table(images, capsys, monkeypatch):
     assert "insn/step mean" in out and "controller flash" in out
 
 
-def test_pil_command_reports_max_du(images, capsys, monkeypatch):
+def test_pil_command_reports_max_du(capsys, monkeypatch):
+    """`crane-servo pil` builds (or finds) the image of its own design and compares it with
+    the host library configured as the image says: bit for bit."""
     from crane_servo.cli import main
+    from crane_servo.controller.config_hash import config_hash
 
-    images("an386-float")
     monkeypatch.setenv("CRANE_SERVO_SOURCE", str(REPO))
-    code = main(["pil", "--board", "mps2-an386", "--build-root", str(BUILD_ROOT),
-                 "--prefix", "fw-pytest-", "--samples", "1600"])
+    root = BUILD_ROOT / "pytest-pil"
+    code = main(["pil", "--board", "mps2-an386", "--build-root", str(root), "--samples",
+                 "1600"])
     out = capsys.readouterr().out
     assert code == 0, out
     assert "an386-float" in out and "0.000e+00 V" in out and "pass" in out
+    assert (root / "fw-an386-float" / f"{config_hash(pil.default_config()):016x}" /
+            "gains.json").is_file()

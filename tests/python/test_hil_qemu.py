@@ -13,10 +13,11 @@ import dataclasses
 import pytest
 
 from crane_servo.experiments.hil import TARGETS, run_hil
-from crane_servo.experiments.hil_launch import LaunchInfo, _build, launch
+from crane_servo.experiments.hil_launch import LaunchInfo, launch
 from crane_servo.experiments.paper import paper_scenarios
 from crane_servo.links.serial.pacing import Lockstep
 from crane_servo.model.trips import paper_trips
+from crane_servo.target.image_gains import image_config, image_for
 from crane_servo.target.tools import source_dir
 
 
@@ -24,15 +25,15 @@ from crane_servo.target.tools import source_dir
 def test_qemu_image_lockstep_identical_to_the_same_scalar_in_process(gains, require_tool,
                                                                    target) -> None:
     require_tool("qemu-system-arm")
-    image = TARGETS[target].image
     root = source_dir() / "build" / "pytest-hil"
-    _build(image, root)
     paper = next(s for s in paper_scenarios() if s.name == "swing_control")
     scenario = dataclasses.replace(paper, trips=tuple(paper_trips(gains.trajectories))[:1])
+    image = image_for(str(TARGETS[target].image), gains, scenario.controller_config(gains), root)
     info = LaunchInfo()
-    with launch(image, root, build=False, info=info) as port:
+    with launch(image, info=info) as port:
         # 200 ms before a retransmission: QEMU's round trip is ms (kick: see SerialController)
-        result = run_hil(gains, scenario, port, Lockstep(0.2, 20), target=target, kick=5e-4)
+        result = run_hil(gains, scenario, port, Lockstep(0.2, 20), target=target, kick=5e-4,
+                         config=image_config(image))
     assert result.error is None, info.log
     assert result.run.scalar == TARGETS[target].scalar
     assert len(result.run.trace) == 1400
@@ -49,10 +50,10 @@ def test_qemu_cut_link_zero_volts_and_the_link_fault(gains, require_tool) -> Non
 
     require_tool("qemu-system-arm")
     root = source_dir() / "build" / "pytest-hil"
-    _build("an386-float", root)
     paper = next(s for s in paper_scenarios() if s.name == "swing_control")
     scenario = dataclasses.replace(paper, trips=tuple(paper_trips(gains.trajectories))[:1])
-    with launch("an386-float", root, build=False) as port:
+    image = image_for("an386-float", gains, scenario.controller_config(gains), root)
+    with launch(image) as port:
         # measurements stop after the 300th for 0.3 s of wall time; the board's watchdog,
         # 1.5 Ts of its own (virtual, -icount) clock, trips meanwhile
         cut = CutPort(port, after_frames=300, direction="out", duration=0.3,

@@ -152,10 +152,12 @@ def test_garbage_and_corruption_are_counted_alike(wire_tool: Path) -> None:
 
 def test_config_hash_equal_on_both_sides(wire_tool: Path) -> None:
     """The firmware's compiled configuration (firmware_sim/config/crane_servo_gains.h) and the
-    paper's ControllerConfig (the one PIL runs) hash to the same value; another gain does not."""
+    configuration of its gains.json hash to the same value; another gain does not."""
+    from crane_servo.target.image_gains import image_config
+
     theirs = subprocess.run([str(wire_tool), "config-hash"], capture_output=True, text=True,
                             check=True).stdout.strip()
-    config = default_config()
+    config = image_config(source_dir() / "firmware_sim" / "config")
     assert int(theirs, 16) == config_hash(config)
     assert config_hash(config.replace(k_theta=config.k_theta * (1 + 2**-52))) != config_hash(config)
 

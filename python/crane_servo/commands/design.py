@@ -9,7 +9,7 @@ __all__ = ["register"]
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..design.codegen import write_header
+    from ..design.codegen import write_gains_files
     from ..design.gains import design
     from ..design.margins import design_margins
     from ..experiments.report import staged_folder
@@ -24,9 +24,8 @@ def _run(args: argparse.Namespace) -> int:
     print(margins.summary())
     out = Path(args.out)
     with staged_folder(args.out) as stage:  # both files or neither
-        gains.to_json(stage / "gains.json")
-        header = out / write_header(gains, stage).name
-    print(f"wrote {out / 'gains.json'} and {header}")
+        names = [path.name for path in write_gains_files(gains, gains.config, stage)]
+    print(f"wrote {out / names[0]} and {out / names[1]}")
     return 0
 
 

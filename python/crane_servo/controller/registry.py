@@ -36,8 +36,9 @@ if TYPE_CHECKING:
     from ..design.gains import Gains
     from ..experiments.closed_loop import Controller
     from ..experiments.paper import Scenario
+    from .config import ControllerConfig
 
-__all__ = ["CONTROLLERS", "DOUBLE_ONLY", "backends", "build_controller"]
+__all__ = ["CONTROLLERS", "DOUBLE_ONLY", "backends", "build_controller", "controller_config"]
 
 #: Every controller name, in the comparison's order.
 CONTROLLERS: tuple[str, ...] = ("paper", "paper-no-swing", "enhanced", "zv", "zvd", "zv-rope",
@@ -56,6 +57,30 @@ def backends(name: str) -> tuple[str, ...]:
 def _check_name(name: str) -> None:
     if name not in CONTROLLERS:
         raise ConfigError(f"unknown controller {name!r:.60} (one of {', '.join(CONTROLLERS)})")
+
+
+def controller_config(name: str, gains: "Gains",
+                      scenario: "Scenario | None" = None) -> "ControllerConfig | None":
+    """The configuration controller ``name`` runs: the paper's law (the scenario's swing gain
+    and correction), without swing control, or the enhanced mode; None for a baseline (its
+    law is not the servo controller's, so no gains header describes it).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name.
+    """
+    _check_name(name)
+    config = scenario.controller_config(gains) if scenario is not None else gains.config
+    if name == "paper":
+        return config
+    if name == "paper-no-swing":
+        return config.replace(k_theta=0.0, enforce_passivity=False)
+    if name == "enhanced":
+        from ..design.enhanced import enhance
+
+        return enhance(gains).config  # its own swing law and the smooth correction
+    return None
 
 
 def build_controller(name: str, gains: "Gains", scenario: "Scenario | None" = None,
@@ -87,17 +112,10 @@ def build_controller(name: str, gains: "Gains", scenario: "Scenario | None" = No
     _check_name(name)
     if backend not in ("library", "python"):
         raise ConfigError(f"unknown backend {backend!r:.60} (library or python)")
+    servo = controller_config(name, gains, scenario)
+    if servo is not None:  # the servo controller: the paper's law or its enhanced mode
+        return make_controller(servo, backend, scalar)  # type: ignore[arg-type]
     config = scenario.controller_config(gains) if scenario is not None else gains.config
-    if name == "paper":
-        return make_controller(config, backend, scalar)  # type: ignore[arg-type]
-    if name == "paper-no-swing":
-        return make_controller(config.replace(k_theta=0.0, enforce_passivity=False),
-                               backend, scalar)  # type: ignore[arg-type]
-    if name == "enhanced":
-        from ..design.enhanced import enhance
-
-        config = enhance(gains).config  # its own swing law and the smooth correction
-        return make_controller(config, backend, scalar)  # type: ignore[arg-type]
     if name in ("zv", "zvd", "zv-rope", "zvd-rope"):
         from .baselines.shaped import ShapedController
         kind, _, follow = name.partition("-")

@@ -10,18 +10,30 @@ configured at run time run bit-identical controllers.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..controller.config import AxisConfig, ControllerConfig, EnhancedConfig
+from ..controller.config import (
+    AxisConfig,
+    ControllerConfig,
+    ControllerMode,
+    CorrectionMode,
+    EnhancedConfig,
+)
+from ..controller.config_hash import config_hash
 from ..errors import DesignError
 from .gains import Gains
 
-__all__ = ["render_header", "write_header", "DEFAULT_HEADER_NAME"]
+__all__ = ["render_header", "write_header", "write_gains_files", "gains_document",
+           "DEFAULT_HEADER_NAME", "GAINS_JSON"]
 
 DEFAULT_HEADER_NAME = "crane_servo_gains.h"
+#: The configuration beside its header (and beside a firmware image built from it).
+GAINS_JSON = "gains.json"
 
 
 def _literal(value: float | int | bool, scalar: str, name: str) -> str:
@@ -87,6 +99,8 @@ def render_header(gains: Gains, guard: str = "CRANE_SERVO_GAINS_H") -> str:
         name = str(gains.provenance.get('crane_file', '?')).replace('*/', '*_/')
         notes.append(f" * Crane file: {' '.join(name.split())} (sha256 "
                      f"{gains.provenance.get('crane_sha256', '?')})")
+    law = ControllerMode(config.mode).name.lower()
+    correction = CorrectionMode(config.correction).name.lower()
     config_d = _config_initializer(config, "double")
     config_f = _config_initializer(config, "float")
     return f"""/*
@@ -94,6 +108,8 @@ def render_header(gains: Gains, guard: str = "CRANE_SERVO_GAINS_H") -> str:
  *
  * Controller configuration for Ts = {config.ts:g} s, k_theta = {config.k_theta:g} m/s,
  * t_f = {config.n_final} samples, t_p = {config.n_correction} samples.
+ * Law: {law}, t_p correction: {correction}; configuration hash
+ * 0x{config_hash(config):016x} (what the firmware's hello reports).
 {chr(10).join(notes)}
  */
 #ifndef {guard}
@@ -138,3 +154,49 @@ def write_header(gains: Gains, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return path
+
+
+def gains_document(gains: Gains, config: ControllerConfig) -> dict[str, Any]:
+    """``gains.json`` of the controller that runs ``config``: the design, its ``config``
+    replaced by the one that runs, and that configuration's hash (as a board reports it)."""
+    data = dataclasses.replace(gains, config=config).to_dict()
+    data["config_hash"] = f"0x{config_hash(config):016x}"
+    return data
+
+
+def write_gains_files(gains: Gains, config: ControllerConfig, folder: str | Path,
+                      suffix: str = "") -> tuple[Path, Path]:
+    """Write ``gains<suffix>.json`` and ``crane_servo_gains<suffix>.h`` of ``config``.
+
+    Parameters
+    ----------
+    gains : Gains
+        The design (model, trajectories, settings, provenance, poles).
+    config : ControllerConfig
+        The configuration that runs (the design's, or a scenario's or mode's variant of it).
+    folder : path-like
+        Where to write (created if missing).
+    suffix : str
+        Appended to both names (``_swing_control``), for folders of several controllers.
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        ``(gains.json, header)``.
+
+    Raises
+    ------
+    DesignError
+        If a value is not finite (nothing is written then).
+    """
+    ran = dataclasses.replace(gains, config=config)
+    header = render_header(ran)
+    document = json.dumps(gains_document(gains, config), indent=2, allow_nan=False) + "\n"
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = Path(DEFAULT_HEADER_NAME).stem
+    paths = folder / f"{Path(GAINS_JSON).stem}{suffix}.json", folder / f"{stem}{suffix}.h"
+    for path, text in zip(paths, (document, header)):
+        if not path.is_file() or path.read_text() != text:  # unchanged: no rebuild of an image
+            path.write_text(text)
+    return paths

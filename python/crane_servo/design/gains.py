@@ -1,6 +1,6 @@
 """Gain design: discretization, state feedback, observer and feedforward, with their checks.
 
-The design follows the paper's Section III and ``../shared/DESIGN.md`` section 2:
+The design follows the paper's Section III as ``docs/paper_readings.md`` reads it:
 
 * the velocity loop of eqs (7)-(8) is discretized by zero-order hold
   (``scipy.signal.cont2discrete``), the position row as the paper writes it,
@@ -307,13 +307,50 @@ def predictor_kalman_gain(A: np.ndarray, C: np.ndarray, Q: np.ndarray,
     -------
     numpy.ndarray
         ``L = A P C^T (C P C^T + R)^-1`` with ``P`` the stabilizing DARE solution.
+
+    Notes
+    -----
+    The last bits of scipy's DARE solution depend on the BLAS kernel the machine picks (the
+    pencil is badly scaled: R is the encoder's q^2/12). With one output, the solution is
+    refined by the Riccati recursion in ``numpy.longdouble`` (numpy's own loops, no BLAS)
+    until it stops changing, so the gain is the DARE's to within long double rounding and
+    rounds to the same double on every machine (:func:`_refine_filter_dare`).
     """
     A = np.array(A, ndmin=2, dtype=float)
     C = np.array(C, ndmin=2, dtype=float)
-    P = scipy.linalg.solve_discrete_are(A.T, C.T, np.array(Q, ndmin=2, dtype=float),
-                                        np.array(R, ndmin=2, dtype=float))
+    Q = np.array(Q, ndmin=2, dtype=float)
+    R = np.array(R, ndmin=2, dtype=float)
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, Q, R)
+    if C.shape[0] == 1:
+        return _refine_filter_dare(A, C, Q, R, P)
     S = C @ P @ C.T + R
     return A @ P @ C.T @ scipy.linalg.inv(S)
+
+
+def _refine_filter_dare(A: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray,
+                        P: np.ndarray, max_steps: int = 200) -> np.ndarray:
+    """The predictor gain of one output, the DARE solution ``P`` refined in long double.
+
+    ``P <- A P A^T - A P C^T (C P C^T + R)^-1 C P A^T + Q`` contracts near the stabilizing
+    solution with the observer poles' squared modulus (0.13 for the paper's travel), so a
+    start within 1e-13 reaches long double's 1e-19 in a few steps; the loop stops when a step
+    changes nothing beyond a few long double ulps.
+    """
+    ld = np.longdouble
+    A_, C_, Q_, R_ = (np.asarray(m, dtype=ld) for m in (A, C, Q, R))
+    P_ = np.asarray(P, dtype=ld)
+    tiny = 8 * np.finfo(ld).eps
+    for _ in range(max_steps):
+        APC = A_ @ P_ @ C_.T
+        S = (C_ @ P_ @ C_.T + R_)[0, 0]
+        nxt = A_ @ P_ @ A_.T - (APC @ APC.T) / S + Q_
+        nxt = (nxt + nxt.T) / 2
+        done = np.max(np.abs(nxt - P_)) <= tiny * np.max(np.abs(nxt))
+        P_ = nxt
+        if done:
+            break
+    L = (A_ @ P_ @ C_.T) / (C_ @ P_ @ C_.T + R_)[0, 0]
+    return np.asarray(L, dtype=float)
 
 
 def _design_axis(name: str, axis: AxisParams, ts: float, poles: tuple[float, float],

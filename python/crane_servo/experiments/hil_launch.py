@@ -1,7 +1,7 @@
 """Starting and stopping the firmware of a HIL run: the host build on a pty, QEMU on a socket.
 
-:func:`launch` builds the image (:func:`crane_servo.target.images.build_image`,
-``build/fw-<image>``), starts it in HIL mode and yields the open port:
+:func:`launch` starts a built image (:func:`crane_servo.target.image_gains.image_for`: the
+image of a configuration, built on demand) in HIL mode and yields the open port:
 
 - host (``posix-float``): ``crane_servo_fw --hil --link pty``; the firmware opens a pty and
   prints the slave's path on one line of stdout (``firmware_sim/README.md``), which the
@@ -32,8 +32,8 @@ from typing import IO, Iterator
 
 from ..errors import CraneServoError
 from ..links.serial.transport import SerialLike, open_port
-from ..target.images import IMAGES, Image, build_image
-from ..target.tools import require_tool, source_dir
+from ..target.images import Image
+from ..target.tools import require_tool
 
 __all__ = ["LaunchError", "LaunchInfo", "launch", "host_command", "qemu_hil_command", "free_port"]
 
@@ -109,16 +109,12 @@ def _stop(proc: subprocess.Popen[bytes]) -> int | None:
             return proc.wait(timeout=2.0)
 
 
-def _build(name: str, build_root: str | Path | None) -> Image:
-    root = source_dir()
-    broot = Path(build_root) if build_root else root / "build"
-    return build_image(name, broot / f"fw-{name}", root)
-
-
 @dataclass
 class LaunchInfo:
     """What a :func:`launch` ran, and how it ended."""
 
+    #: The image started (its ``gains.json`` is the configuration it runs), None before.
+    image: Image | None = None
     command: list[str] = field(default_factory=list)
     #: The process id while it runs (real-time scheduling of a paced run), 0 before.
     pid: int = 0
@@ -127,21 +123,16 @@ class LaunchInfo:
 
 
 @contextlib.contextmanager
-def launch(image_name: str, build_root: str | Path | None = None, icount: bool = True,
-           build: bool = True, info: "LaunchInfo | None" = None) -> Iterator[SerialLike]:
-    """Build and start image ``image_name`` in HIL mode; yield its open port.
+def launch(image: Image, icount: bool = True,
+           info: "LaunchInfo | None" = None) -> Iterator[SerialLike]:
+    """Start ``image`` in HIL mode; yield its open port.
 
     Parameters
     ----------
-    image_name : str
-        A key of :data:`crane_servo.target.images.IMAGES` (``posix-float``, ``an386-float``,
-        ``an385-fixed``...).
-    build_root : path-like, optional
-        Folder of the ``fw-<image>`` builds (default ``<source>/build``).
+    image : Image
+        A built image (:func:`crane_servo.target.image_gains.image_for`).
     icount : bool
         QEMU with ``-icount shift=0`` (deterministic virtual time).
-    build : bool
-        Build (incrementally) first; otherwise the image must exist.
     info : LaunchInfo, optional
         Filled on the way out: the command, its exit status and the end of its output.
 
@@ -150,9 +141,9 @@ def launch(image_name: str, build_root: str | Path | None = None, icount: bool =
     LaunchError
         If the firmware does not offer its link within :data:`START_TIMEOUT`.
     """
-    spec = IMAGES[image_name]
-    image = _build(image_name, build_root) if build else Image(
-        spec, (Path(build_root) if build_root else source_dir() / "build") / f"fw-{image_name}")
+    spec = image.spec
+    if info is not None:
+        info.image = image
     with tempfile.TemporaryFile() as log:
         if spec.cross:
             tcp = free_port()

@@ -21,7 +21,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..controller.config import ControllerConfig, CorrectionMode
-from ..controller.registry import build_controller
+from ..controller.registry import build_controller, controller_config
 from ..design.gains import Gains
 from ..errors import ConfigError
 from ..model.params import CraneParams
@@ -103,7 +103,12 @@ class Scenario:
 
 @dataclass
 class Run:
-    """Result of one scenario."""
+    """Result of one scenario.
+
+    ``controller`` names the law that ran (:data:`~crane_servo.controller.registry.CONTROLLERS`)
+    and ``config`` is its configuration (None for a baseline, whose law no gains header holds;
+    left None by a runner of the paper's law, it is the scenario's: :meth:`ran_config`).
+    """
 
     scenario: Scenario
     trace: Trace
@@ -112,6 +117,15 @@ class Run:
     backend: str
     scalar: str
     faults: int = 0
+    controller: str = "paper"
+    config: ControllerConfig | None = None
+
+    def ran_config(self, gains: Gains) -> ControllerConfig | None:
+        """The configuration that ran: ``config``, else the paper law's of the scenario;
+        None for a baseline controller."""
+        if self.config is not None:
+            return self.config
+        return self.scenario.controller_config(gains) if self.controller == "paper" else None
 
     def metrics_dict(self) -> dict[str, Any]:
         """Return the run's metrics as JSON-ready data."""
@@ -149,6 +163,7 @@ def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
     trips = list(trips if trips is not None else scenario.trips or paper_trips(
         gains.trajectories))
     ctl = build_controller(controller, gains, scenario, backend, scalar)
+    ran = controller_config(controller, gains, scenario)
     start = gains.trajectories
     theta0, omega0 = scenario.initial_swing
     initial = np.array([start.travel.start, 0.0, start.hoist.start, 0.0, theta0, omega0])
@@ -160,7 +175,8 @@ def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
     assert result.trace is not None  # a recording loop
     faults = int(np.bitwise_or.reduce(result.trace["faults"].astype(np.int64)))
     return Run(scenario=scenario, trace=result.trace, trips=result.trips,
-               final_state=result.final_state, backend=backend, scalar=scalar, faults=faults)
+               final_state=result.final_state, backend=backend, scalar=scalar, faults=faults,
+               controller=controller, config=ran)
 
 
 def paper_scenarios(plant_options: PlantOptions | None = None) -> list[Scenario]:

@@ -4,20 +4,22 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import json
 import os
 import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from ..design.codegen import write_header
+from ..controller.config import ControllerMode, CorrectionMode
+from ..controller.config_hash import config_hash
+from ..design.codegen import write_gains_files
 from ..design.gains import Gains
-from ..errors import ConfigError
-from .paper import Run
+from ..files.writers import summary_text
 from ..model.params import save_json
+from .paper import Run
 
-__all__ = ["write_outputs", "staged_folder", "summary", "metrics_table", "largest"]
+__all__ = ["write_outputs", "write_controller_files", "staged_folder", "summary",
+           "metrics_table", "largest"]
 
 _TABLE_COLUMNS = (
     ("trip", "trip", "{:d}"),
@@ -47,6 +49,7 @@ def summary(runs: Mapping[str, Run], gains: Gains) -> dict[str, Any]:
     for name, run in runs.items():
         plant = run.scenario.plant_crane or gains.crane
         out[name] = {
+            "controller": _controller(run, gains),
             "k_theta": run.scenario.controller_config(gains).k_theta,
             "plant_crane": dataclasses.asdict(plant),
             "plant_options": dataclasses.asdict(run.scenario.plant_options),
@@ -55,6 +58,41 @@ def summary(runs: Mapping[str, Run], gains: Gains) -> dict[str, Any]:
             **run.metrics_dict(),
         }
     return out
+
+
+def _controller(run: Run, gains: Gains) -> dict[str, Any]:
+    """The controller that ran, as summary.json records it (and which gains files hold it)."""
+    config = run.ran_config(gains)
+    if config is None:
+        return {"name": run.controller, "gains": None}
+    return {"name": run.controller, "mode": ControllerMode(config.mode).name.lower(),
+            "correction": CorrectionMode(config.correction).name.lower(),
+            "k_theta": config.k_theta, "config_hash": f"0x{config_hash(config):016x}"}
+
+
+def write_controller_files(runs: Mapping[str, Run], gains: Gains,
+                           out: str | Path) -> dict[str, tuple[str, str] | None]:
+    """Write the gains and header of the controller each run ran.
+
+    ``gains.json`` and ``crane_servo_gains.h`` when every run ran one configuration;
+    ``gains_<run>.json`` and ``crane_servo_gains_<run>.h`` per run when they differ (the paper's
+    experiment: with and without swing control). A baseline's run has none.
+
+    Returns
+    -------
+    dict
+        Run name -> the two file names (None for a baseline).
+    """
+    configs = {name: run.ran_config(gains) for name, run in runs.items()}
+    distinct = {config_hash(c) for c in configs.values() if c is not None}
+    files: dict[str, tuple[str, str] | None] = {}
+    for name, config in configs.items():
+        if config is None:
+            files[name] = None
+            continue
+        paths = write_gains_files(gains, config, out, "" if len(distinct) == 1 else f"_{name}")
+        files[name] = (paths[0].name, paths[1].name)
+    return files
 
 
 def metrics_table(runs: Mapping[str, Run]) -> str:
@@ -77,8 +115,9 @@ def write_outputs(runs: Mapping[str, Run], gains: Gains, out: str | Path,
                   plots: bool = True) -> Path:
     """Write everything of an experiment into one folder.
 
-    Writes ``summary.json``, ``trace_<run>.csv``, ``gains.json``, ``crane_servo_gains.h``,
-    ``controller_crane.json``, ``trajectories.json`` and, with ``plots``, the PNG figures.
+    Writes ``summary.json``, ``trace_<run>.csv``, the gains and header of each run's
+    controller (:func:`write_controller_files`), ``controller_crane.json``,
+    ``trajectories.json`` and, with ``plots``, the PNG figures.
 
     Returns
     -------
@@ -87,11 +126,12 @@ def write_outputs(runs: Mapping[str, Run], gains: Gains, out: str | Path,
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary(runs, gains), indent=2) + "\n")
+    data = summary(runs, gains)
+    for name, files in write_controller_files(runs, gains, out).items():
+        data[name]["controller"]["gains"] = list(files) if files else None
+    (out / "summary.json").write_text(summary_text(data))
     for name, run in runs.items():
         run.trace.to_csv(out / f"trace_{name}.csv")
-    gains.to_json(out / "gains.json")
-    write_header(gains, out)
     save_json(gains.crane, out / "controller_crane.json")
     save_json(gains.trajectories, out / "trajectories.json")
     if plots:
@@ -108,33 +148,35 @@ def staged_folder(out: str | Path) -> Iterator[Path]:
 
     A block that fails leaves ``out`` as it was (the old output, or no folder), never half of
     a new one. Everything that can be refused early is, before the block runs: an empty name,
-    an ``out`` that is a file, a folder that cannot be created or written. Files of ``out``
-    that the block does not write are kept.
+    an ``out`` that is a file, a device, a FIFO or a socket, a folder that cannot be created
+    or written. Files of ``out`` that the block does not write are kept; an entry that
+    cannot replace its namesake in ``out`` (a file where a folder is) is refused before
+    anything moves. The stage (``files/staging.py``) names the process that owns it, so a
+    later run removes the stage of one killed by SIGKILL.
 
     Raises
     ------
     ConfigError
-        If ``out`` is empty or exists and is not a folder.
+        If ``out`` is empty or exists and is not a folder, or an entry cannot be moved in.
     OSError
         If ``out`` or the folder beside it cannot be created or written.
     """
-    if not str(out).strip():
-        raise ConfigError("the output folder is empty: give a folder name")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out} exists and is not a folder")
+    from ..files.staging import check_moves, make_stage
+    from ..files.writers import check_output
+
+    out = check_output(out, folder=True)  # not a file, device, FIFO or socket
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)  # a bad name or place fails here, before the run
     stage: Path | None = None
     try:
         with tempfile.TemporaryFile(dir=out):  # out is writable
             pass
-        try:
-            stage = Path(tempfile.mkdtemp(prefix=".crane-servo-", suffix=".tmp",
-                                          dir=out.resolve().parent))
-        except PermissionError:  # a writable folder in a read-only one: stage inside it
-            stage = Path(tempfile.mkdtemp(prefix=".crane-servo-", suffix=".tmp", dir=out))
+        if created:  # made again when the output moves in: a killed run leaves no folder
+            out.rmdir()
+        stage = make_stage(out)  # and the stages of killed runs go (files/staging.py)
         yield stage
+        check_moves(stage, out)  # every entry can replace its old one, or none moves
+        out.mkdir(exist_ok=True)
         for entry in sorted(stage.iterdir()):
             os.replace(entry, out / entry.name)  # same file system: each one atomic
     except BaseException:

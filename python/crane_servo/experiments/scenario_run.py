@@ -28,7 +28,7 @@ from ..model.params import CraneParams
 from ..model.trips import Trip
 from ..sim.plant import CranePlant
 from .acceptance import check_run
-from ..controller.registry import build_controller
+from ..controller.registry import build_controller, controller_config
 from .closed_loop import Backend, Controller, ProgressFn
 from .metrics import TripMetrics, trip_metrics
 from .paper import Run, Scenario
@@ -232,7 +232,8 @@ def _run_one(gains: Gains, crane: CraneFile, scenario: ScenarioFile, spec: RunSp
         progress(spec.name, total, total)
     faults = int(np.bitwise_or.reduce(trace["faults"].astype(np.int64))) if len(trace) else 0
     return Run(scenario=legacy, trace=trace, trips=metrics, final_state=np.array(plant.state),
-               backend=backend, scalar=scalar, faults=faults), stopped
+               backend=backend, scalar=scalar, faults=faults, controller=controller_name,
+               config=controller_config(controller_name, gains, legacy)), stopped
 
 
 def run_files(crane: CraneFile, scenario: ScenarioFile, backend: Backend = "library",
@@ -306,7 +307,7 @@ def write_results(result: FileRun, out: str | Path, plots: bool = True) -> Path:
     pathlib.Path
         The folder.
     """
-    from .report import summary, write_outputs
+    from .report import write_outputs
 
     out = Path(out)
     record = result.scenario.record
@@ -322,7 +323,7 @@ def write_results(result: FileRun, out: str | Path, plots: bool = True) -> Path:
     if plots and has_excitation:
         for name, run in result.runs.items():
             plot_open_loop(name, run, result.gains, out / f"excitation_{name}.png")
-    data = summary(result.runs, result.gains)
+    data = json.loads((out / "summary.json").read_text())  # write_outputs' summary
     data["files"] = {"crane": result.crane.source.path if result.crane.source else None,
                      "crane_sha256": result.crane.source.sha256 if result.crane.source
                      else None, "scenario": result.scenario.source}
@@ -330,7 +331,8 @@ def write_results(result: FileRun, out: str | Path, plots: bool = True) -> Path:
         config = run.scenario.controller_config(result.gains)
         data[name]["acceptance"] = acceptance(run, config.k_theta)
         data[name]["stopped"] = result.stopped.get(name)
-    (out / "summary.json").write_text(json.dumps(data, indent=2) + "\n")
+    from ..files.writers import summary_text
+    (out / "summary.json").write_text(summary_text(data))  # strict JSON: NaN, inf as null
     return out
 
 

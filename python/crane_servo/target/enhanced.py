@@ -11,11 +11,10 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from ..design.codegen import write_header
 from ..design.enhanced import enhance
 from ..design.gains import Gains, design
 from .budget import BudgetRow, budget_row
-from .images import IMAGES, Image, ImageSpec, build_image
+from .images import IMAGES, Image, ImageSpec
 from .pil import paper_stream
 
 __all__ = ["ENHANCED_IMAGES", "build_enhanced_image", "enhanced_budget"]
@@ -47,14 +46,10 @@ def build_enhanced_image(name: str = "an386-float-enhanced",
     Image
         The built image.
     """
-    spec = ENHANCED_IMAGES[name]
-    from .tools import source_dir
+    from .image_gains import image_for
 
-    root = Path(build_root) if build_root else source_dir() / "build"
-    bdir = root / f"fw-{spec.name}"
-    bdir.mkdir(parents=True, exist_ok=True)
-    header = write_header(enhance(gains or design()), bdir / "crane_servo_gains_enhanced.h")
-    return build_image(spec, bdir, gains_header=header, jobs=2)
+    enhanced = enhance(gains or design())
+    return image_for(ENHANCED_IMAGES[name], enhanced, build_root=build_root, jobs=2)
 
 
 def enhanced_budget(image: Image) -> BudgetRow:

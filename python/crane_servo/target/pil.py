@@ -9,8 +9,10 @@ host double library.
 
 Typical use::
 
-    from crane_servo.target import images, pil
-    built = images.build_images()                 # every image of images.IMAGES
+    from crane_servo.design.gains import design
+    from crane_servo.target import image_gains, pil
+    built = {n: image_gains.image_for(n, design(), pil.default_config())
+             for n in ("an386-float", "an385-fixed")}
     stream = pil.paper_stream()
     result = pil.compare_image(built["an386-float"], stream)
     result.max_du_vs_host, result.insn_per_step
@@ -55,12 +57,14 @@ FIXED_VS_HOST_FIXED_TOLERANCE_V = 0.0
 
 
 def default_config() -> ControllerConfig:
-    """The configuration of a default firmware build: the paper's design, with the paper's t_p
-    correction (the firmware replays the paper's experiment; a designed configuration defaults
-    to the smooth correction).
+    """The paper's firmware configuration: the paper's design with the paper's t_p correction
+    (the firmware replays the paper's experiment; a designed configuration defaults to the
+    smooth correction).
 
-    ``firmware_sim/config/crane_servo_gains.h`` is the gains header of exactly this
-    configuration (a pytest test keeps the two equal).
+    ``firmware_sim/config/`` holds it as designed on one machine (header and ``gains.json``);
+    designed on another, its last bits may differ (the DARE's rounding depends on the BLAS
+    kernel), so an image is compared with its own ``gains.json``
+    (:func:`~crane_servo.target.image_gains.image_config`), never with this.
     """
     from ..controller.config import CorrectionMode
     from ..design.gains import design
@@ -187,7 +191,8 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
     stream : MeasurementStream
         Already float32 (:func:`float32_stream`).
     config : ControllerConfig, optional
-        The configuration the image was built with (default :func:`default_config`).
+        The configuration the image was built with (default: its ``gains.json``,
+        :func:`~crane_servo.target.image_gains.image_config`).
     icount : bool
         Run QEMU with ``-icount shift=0`` (instruction budget).
     references : dict, optional
@@ -195,7 +200,9 @@ def compare_image(image: Image, stream: MeasurementStream, config: ControllerCon
     run : FirmwareRun, optional
         An existing run of this image on this stream (not run again).
     """
-    config = config or default_config()
+    from .image_gains import image_config
+
+    config = config or image_config(image)
     refs = references if references is not None else {}
 
     def ref(scalar: str) -> np.ndarray:

@@ -11,11 +11,10 @@ other gains.
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 
-import dataclasses
-
-from ...controller.config import AxisConfig, ControllerConfig, EnhancedConfig
+from .config import AxisConfig, ControllerConfig, EnhancedConfig
 
 __all__ = ["config_bytes", "config_hash"]
 
