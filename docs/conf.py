@@ -70,6 +70,10 @@ suppress_warnings = ["duplicate_declaration.c"]
 # of every page carried every class and function of the package (half the build time).
 toc_object_entries = False
 
+# MathJax 2 from the site itself (Debian's libjs-mathjax, copied at build-finished by
+# crane_servo_docs): the math renders without a network. Relative to _static.
+mathjax_path = "mathjax/MathJax.js?config=TeX-AMS_CHTML-full"
+
 html_theme = "furo"
 html_title = f"crane_servo {release}"
 html_static_path: list[str] = []

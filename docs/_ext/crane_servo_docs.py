@@ -9,7 +9,11 @@ At ``builder-inited`` (before any page is read):
 - the C/C++ reference: Doxygen (``docs/Doxyfile``) writes the XML that breathe reads; a
   function, enumerator or struct field of a C header without a comment is a warning;
 - the demo's figures and table: ``crane-servo paper`` writes them into ``_generated/demo/``,
-  exactly what ``make demo`` writes into ``out/paper/``.
+  exactly what ``make demo`` writes into ``out/paper/``;
+- the command reference (:mod:`command_reference`), from the command line's parser.
+
+At ``build-finished``: MathJax copied into the site (the math renders offline), and the pages
+checked as HTML (:mod:`html_check`: a raw tag from a broken Markdown construct is a warning).
 
 Where the generated parts go: ``_generated/`` in the source folder (API pages, demo output),
 ``$CRANE_SERVO_DOCS_WORK`` (default ``build/docs``) for the Doxygen XML.
@@ -426,11 +430,58 @@ def write_c_structs(srcdir: Path) -> None:
     _write_if_changed(srcdir / "_generated" / "c_more.md", "".join(more))
 
 
+def write_commands(srcdir: Path) -> None:
+    """The command reference (``_generated/commands.md``): every command and option."""
+    from command_reference import command_reference
+
+    from crane_servo.cli import _parser  # the command line's own parser
+
+    _write_if_changed(srcdir / "_generated" / "commands.md", command_reference(_parser()))
+
+
+#: What MathJax 2 needs to typeset TeX as HTML in the browser, copied from Debian's
+#: libjs-mathjax into the site, so the pages' math renders with no network.
+MATHJAX_PARTS = ("MathJax.js", "config/TeX-AMS_CHTML-full.js", "jax/input/TeX", "jax/element",
+                 "jax/output/CommonHTML", "extensions", "fonts/HTML-CSS/TeX/woff")
+
+
+def copy_mathjax(outdir: Path) -> None:
+    """Copy :data:`MATHJAX_PARTS` into ``_static/mathjax`` (``$CRANE_SERVO_MATHJAX`` or
+    ``/usr/share/javascript/mathjax``); a missing copy is a warning (so ``-W`` fails)."""
+    import shutil
+
+    source = Path(os.environ.get("CRANE_SERVO_MATHJAX", "/usr/share/javascript/mathjax"))
+    target = outdir / "_static" / "mathjax"
+    for part in MATHJAX_PARTS:
+        src = source / part
+        if not src.exists():
+            logger.warning(f"MathJax: {src} is missing (Debian's libjs-mathjax; `make system` "
+                           f"installs it): the math would need the network")
+            return
+        dst = target / part
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if src.is_dir():
+            shutil.copytree(src, dst, dirs_exist_ok=True)
+        else:
+            shutil.copy2(src, dst)
+
+
+def _build_finished(app: Sphinx, exception: Exception | None) -> None:
+    if exception is not None or app.builder.format != "html":
+        return
+    from html_check import site_problems
+
+    copy_mathjax(Path(app.outdir))
+    for problem in site_problems(app.outdir):
+        logger.warning(f"HTML: {problem}")
+
+
 def _builder_inited(app: Sphinx) -> None:
     srcdir = Path(app.srcdir)
     write_guides_toctree(srcdir)
     write_extra_pages(srcdir)
     write_c_structs(srcdir)
+    write_commands(srcdir)
     work = Path(os.environ.get("CRANE_SERVO_DOCS_WORK", root_dir(srcdir) / "build" / "docs"))
     doxygen, xml = start_doxygen(srcdir, work)      # the two subprocesses run side by side,
     demo, demo_out = start_demo(srcdir)             # while the API pages are written
@@ -450,5 +501,6 @@ def _builder_inited(app: Sphinx) -> None:
 def setup(app: Sphinx) -> dict[str, Any]:
     """Register the build-time steps."""
     app.connect("builder-inited", _builder_inited, priority=100)
+    app.connect("build-finished", _build_finished)
     app.connect("autodoc-process-docstring", _process_docstring)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,6 +1,6 @@
 /* Encoder resolutions the firmware converts counts with. Optional in the gains header
  * (CRANE_SERVO_GAINS_ENCODER_*); the default is 4096 counts per revolution on the Table I
- * pulleys (DESIGN.md). Include after crane_servo_gains.h. */
+ * pulleys (docs/paper_readings.md). Include after crane_servo_gains.h. */
 #ifndef CRANE_SERVO_FW_ENCODER_DEFAULTS_H
 #define CRANE_SERVO_FW_ENCODER_DEFAULTS_H
 

@@ -7,7 +7,7 @@
 
 /* Home positions [m]: where the crane stands at boot. The encoder counts read at boot are
  * their zero, so a measured position is home + (counts - counts at boot) * resolution. The
- * paper's trips start at x = 0.05 m, l = 0.25 m (DESIGN.md section 2). */
+ * paper's trips start at x = 0.05 m, l = 0.25 m (docs/paper_readings.md). */
 #ifndef CRANE_SERVO_FW_HOME_X
 #define CRANE_SERVO_FW_HOME_X 0.05f
 #endif

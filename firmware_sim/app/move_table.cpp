@@ -5,7 +5,7 @@
 namespace fw {
 
 /* Trip 1: x 0.05 -> 0.50 m, l 0.25 -> 0.05 m hoisted in the accelerating zone; trip 2: back,
- * lowered in the decelerating zone; trips 3, 4 repeat them (DESIGN.md section 2). */
+ * lowered in the decelerating zone; trips 3, 4 repeat them (docs/paper_readings.md). */
 const TableMove kPaperTrips[4] = {
     {{0.50f, 0.05f, 0u}, CRANE_SERVO_FW_DWELL_TICKS},
     {{0.05f, 0.25f, 1u}, CRANE_SERVO_FW_DWELL_TICKS},

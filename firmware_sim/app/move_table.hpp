@@ -1,7 +1,7 @@
 /*
  * A fixed list of moves as a CommandSource: each move starts when the previous one is done
  * and its dwell is over; after the last one the controller holds. kPaperTrips is the default
- * table: the paper's four trips (DESIGN.md section 2).
+ * table: the paper's four trips (docs/paper_readings.md).
  */
 #ifndef CRANE_SERVO_FW_MOVE_TABLE_HPP
 #define CRANE_SERVO_FW_MOVE_TABLE_HPP

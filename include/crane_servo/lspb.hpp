@@ -1,4 +1,4 @@
-// Sample-exact LSPB (linear segment with parabolic blends, DESIGN.md section 2): N_b samples
+// Sample-exact LSPB (linear segment with parabolic blends, docs/paper_readings.md): N_b samples
 // of +a, N_c samples of 0, N_b samples of -a. The reference model's forward-Euler double
 // integration of this acceleration lands exactly on the distance D with zero velocity,
 // because D = a N_b (N_b + N_c) Ts^2 (docs/algorithm.md "A move").

@@ -1,4 +1,4 @@
-// One move (a trip of DESIGN.md section 2): the LSPB trajectories of both axes over the motion
+// One move (a trip of docs/paper_readings.md): the LSPB trajectories of both axes over the motion
 // phase j = 0 .. n_final - 1, then the t_p correction phase of n_correction samples
 // (Steps 1-4 of Section IV-A), then idle. Sample-indexed: it knows nothing of time.
 #ifndef CRANE_SERVO_MOVE_SEQUENCER_HPP

@@ -1,5 +1,5 @@
 // Shared fixtures of the C++ tests: the paper's controller configuration (Ts = 0.01 s, gains
-// by pole placement as in DESIGN.md), the scalar types every typed test runs over, and an
+// by pole placement, docs/paper_readings.md), the scalar types every typed test runs over, and an
 // ideal linear plant.
 #ifndef CRANE_SERVO_TESTS_PAPER_CONFIG_HPP
 #define CRANE_SERVO_TESTS_PAPER_CONFIG_HPP

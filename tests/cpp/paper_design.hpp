@@ -27,7 +27,7 @@ Axis design_axis_as(double j, double b_visc, double k_motor, double p1, double p
     return c;
 }
 
-// Tables I and III, the poles of DESIGN.md, k_theta = 0.2; the swing limit is the caller's.
+// Tables I and III, the paper's poles, k_theta = 0.2; the swing limit is the caller's.
 template <typename Config>
 Config paper_config_as(double swing_limit)
 {

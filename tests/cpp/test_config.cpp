@@ -233,7 +233,7 @@ TYPED_TEST(StabilityRuleTest, ObserverPolesDecideTheObserverRule)
 TYPED_TEST(StabilityRuleTest, PaperGainsPlaceTheRequestedPoles)
 {
     // Eigenvalues of A - B K and A - L C of the paper's configuration, by Eigen's solver:
-    // travel {0.62, 0.88} (DESIGN.md); hoist observer {0.3, 0.35} (paper_config.hpp). The
+    // travel {0.62, 0.88} (the paper's); hoist observer {0.3, 0.35} (paper_config.hpp). The
     // configuration is rounded to S: measured 8.9e-16 (double) and 5.9e-7 (float, the observer
     // pole: l_vel ~ 50 rounded to float moves det(A - L C) by ~3e-7), bounds ~4x that.
     const auto c = paper_config<TypeParam>();

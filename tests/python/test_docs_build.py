@@ -149,3 +149,66 @@ def test_an_uncommented_c_function_or_field_is_reported(tmp_path: Path, require_
     assert done.returncode == 0, done.stderr
     missing = crane_servo_docs.c_abi_undocumented(tmp_path / "out" / "xml")
     assert sorted(missing) == ["cs_bare_d", "cs_p_d.b"]
+
+
+# ---- the pages as a browser reads them ----------------------------------------------------
+
+import html_check  # noqa: E402  (docs/_ext)
+
+#: docs/algorithm.md's paragraph as it was: `k_theta` and `>= 0` on two lines, so the second
+#: line starts a block quote, the code span breaks and `Config<S>` is left as a raw tag.
+BROKEN_PARAGRAPH = ("Shared: `Ts > 0`, `k_theta\n>= 0`, `rope_min > 0`, the C struct and\n"
+                    "`Config<S>`'s default.\n")
+
+
+def test_every_built_page_is_well_formed_html(site: Path) -> None:
+    problems = html_check.site_problems(site)
+    assert not problems, "\n".join(problems[:20])
+
+
+def test_the_html_check_catches_a_broken_code_span() -> None:
+    """What MyST's Markdown parser (markdown-it, HTML on) makes of the broken paragraph is a
+    page a browser strikes through; the mended paragraph is clean."""
+    from markdown_it import MarkdownIt
+
+    md = MarkdownIt("commonmark")
+    broken = md.render(BROKEN_PARAGRAPH)
+    assert "<S>" in broken
+    assert any("'<S>' is not an HTML tag" in p for p in html_check.page_problems(broken))
+    fixed = BROKEN_PARAGRAPH.replace("`k_theta\n>= 0`", "`k_theta >= 0`\n")
+    assert html_check.page_problems(md.render(fixed)) == []
+    assert html_check.page_problems("<div><p>a</div>") == []  # </p> may be left out
+    assert html_check.page_problems("<div><span>a</div>") == [
+        "line 1: <span> is not closed (</div> at line 1)"]
+
+
+def test_math_is_typeset_by_a_mathjax_the_site_carries(site: Path) -> None:
+    """No page loads a script from the network; the pages with math load the site's MathJax
+    (Debian's libjs-mathjax, copied at build time) with a configuration the copy holds."""
+    import re
+
+    page = (site / "algorithm.html").read_text()
+    scripts = re.findall(r'<script[^>]*src="([^"]+)"', page)
+    assert not [s for s in scripts if "://" in s or s.startswith("//")], scripts
+    mathjax = [s for s in scripts if "MathJax.js" in s]
+    assert mathjax == ["_static/mathjax/MathJax.js?config=TeX-AMS_CHTML-full"]
+    assert (site / "_static" / "mathjax" / "MathJax.js").is_file()
+    assert (site / "_static" / "mathjax" / "config" / "TeX-AMS_CHTML-full.js").is_file()
+    assert "\\[" in page  # the math is there for MathJax to typeset
+
+
+def test_the_command_reference_lists_every_command_and_option(site: Path) -> None:
+    import argparse
+
+    from crane_servo.cli import _parser
+
+    page = (site / "reference" / "commands.html").read_text()
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name, command in sub.choices.items():
+        assert f"crane-servo {name}" in page, name
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue  # every command's -h; the page says --help once
+            for flag in action.option_strings:
+                assert f"<code class=\"docutils literal notranslate\"><span class=\"pre\">{flag}" \
+                       f"</span></code>" in page, (name, flag)

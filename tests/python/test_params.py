@@ -1,6 +1,6 @@
 """Parameter sets: the paper's values, units, JSON files, refusal of bad values.
 
-The expected numbers are typed here from DESIGN.md section 2 (Table I, Table III), so a file
+The expected numbers are typed here from docs/paper_readings.md (Table I, Table III), so a file
 that round-trips is compared with the paper, not only with what wrote it.
 """
 
@@ -18,7 +18,7 @@ from crane_servo.errors import ConfigError
 from crane_servo.model.params import (AxisParams, CraneParams, Trajectories, TripTiming, load_json,
                                       paper_crane, paper_trajectories, save_json, units)
 
-#: Table I as DESIGN.md section 2 reads it.
+#: Table I as docs/paper_readings.md reads it.
 TABLE_I = {
     "travel": {"J": 75e-4, "B": 96.3e-3, "r_g": 13e-3, "R_p": 37.5e-3, "K": 14e-4,
                "alpha1": 23e-4, "alpha2": 21e-4},

@@ -2,7 +2,7 @@
  * The simulated crane behind `crane_servo_fw --sim` (posix_plant.h): each axis the discrete
  * model of the gains header (docs/algorithm.md: p += Ts v, v = a v + b u - bd fd) with the
  * load hanging straight (theta = 0): the disturbance is Coulomb friction and, on the rope, the
- * load's weight and inertia. Encoders: 4096 counts/rev on the Table I pulleys (DESIGN.md),
+ * load's weight and inertia. Encoders: 4096 counts/rev, Table I pulleys (docs/paper_readings.md),
  * or the gains header's CRANE_SERVO_GAINS_ENCODER_* when it sets them. A test plant for the
  * loop's sequencing and faults, not the truth of the Python simulation.
  */

@@ -64,7 +64,7 @@ class Flag(enum.IntFlag):
 
 
 class HoistZone(enum.IntEnum):
-    """Where the hoist profile sits in a move (DESIGN.md section 2)."""
+    """Where the hoist profile sits in a move (docs/paper_readings.md)."""
 
     ACCELERATING = 0
     DECELERATING = 1

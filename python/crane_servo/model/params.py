@@ -2,7 +2,7 @@
 
 Every value carries its unit in the field's metadata (``units(cls)`` lists them), and every
 parameter set round-trips through JSON. ``paper_crane()`` and ``paper_trajectories()`` give
-the values of ``../shared/DESIGN.md`` section 2 (Table I as read there, Table III).
+the values of ``docs/paper_readings.md`` (Table I as read there, Table III).
 """
 
 from __future__ import annotations
@@ -234,7 +234,7 @@ class Trajectories:
 
 
 def paper_crane() -> CraneParams:
-    """Return Table I as DESIGN.md section 2 reads it, with m = 0.8 kg and g = 9.81."""
+    """Return Table I as docs/paper_readings.md reads it, with m = 0.8 kg and g = 9.81."""
     return CraneParams(
         travel=AxisParams(J=75e-4, B=96.3e-3, r_g=13e-3, R_p=37.5e-3, K=14e-4,
                           alpha1=23e-4, alpha2=21e-4),

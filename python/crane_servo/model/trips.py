@@ -1,4 +1,4 @@
-"""The trips of the paper's experiment (DESIGN.md section 2: "the four repetitions")."""
+"""The trips of the paper's experiment (docs/paper_readings.md: "The four trips")."""
 
 from __future__ import annotations
 

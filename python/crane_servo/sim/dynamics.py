@@ -1,7 +1,7 @@
 """The crane's equations of motion, eqs (6)-(8): the one implementation the plant uses.
 
 State ``[x, v_x, l, v_l, theta, omega]`` (metres, m/s, radians, rad/s), ``theta`` positive
-toward +x. With the disturbances of eqs (4), (5) and (17) (DESIGN.md sections 2 and 3)::
+toward +x. With the disturbances of eqs (4), (5) and (17) (docs/paper_readings.md)::
 
     J_x x'' + B_x x' = K_x u_x - f_dx
     J_l l'' + B_l l' = K_l u_l - f_dl

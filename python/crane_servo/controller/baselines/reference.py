@@ -4,7 +4,7 @@ Both axes are forward-Euler double integrators (eq 14), like the paper's referen
 driven by the planned accelerations only (no swing term), so the travel reference lands on
 the target with zero velocity when its profile does; at the end of the move the target is
 held exactly. The hoist profile sits in the accelerating or the decelerating zone as in the
-paper (DESIGN.md section 2).
+paper (docs/paper_readings.md).
 """
 
 from __future__ import annotations
