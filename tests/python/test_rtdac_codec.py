@@ -1,4 +1,4 @@
-"""RT-DAC/USB2 frame codec: frames built byte by byte from ../shared/rtdac-usb2.md."""
+"""RT-DAC/USB2 frame codec: frames built byte by byte from docs/guides/rtdac.md."""
 
 from __future__ import annotations
 

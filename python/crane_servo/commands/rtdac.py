@@ -49,7 +49,8 @@ def _backend(args: argparse.Namespace, profile):  # noqa: ANN001, ANN202
                           "prints it)")
     timeout = (args.timeout_ms if args.timeout_ms is not None
                else 5.0 if args.realtime else 50.0) / 1e3
-    return UdpBackend(args.host, args.port, timeout=timeout, retries=args.retries)
+    return UdpBackend(args.host, args.port, timeout=timeout, retries=args.retries,
+                      local_port=args.local_port)
 
 
 def _list(profile) -> int:  # noqa: ANN001
@@ -89,7 +90,7 @@ def _probe(args: argparse.Namespace, profile) -> int:  # noqa: ANN001
     finally:
         error = session.safe_stop()
     if error:
-        print(f"THE STOP FRAME WAS NOT WRITTEN: {error}")
+        print(f"THE STOP FRAME WAS NOT WRITTEN OR NOT READ BACK: {error}")
         return 1
     return 0
 
@@ -143,6 +144,7 @@ def _run(args: argparse.Namespace) -> int:
         return _bench(args, profile, gains)
     from ..links.rtdac.loop import run_rtdac
     from ..links.rtdac.report import rtdac_lines, write_rtdac_outputs
+    from ..links.stop_signals import SignalGuard
 
     scenario = _scenario(args, gains)
     backend = _backend(args, profile)
@@ -161,10 +163,14 @@ def _run(args: argparse.Namespace) -> int:
             board = getattr(backend, "board", None)
             if board is not None:
                 board.stop_clock()
-        write_rtdac_outputs(result, gains, profile, stage)
+        with SignalGuard() as late:  # the motors are stopped: a signal waits for the outputs
+            write_rtdac_outputs(result, gains, profile, stage)
     for line in rtdac_lines(result):
         print(line)
     print(f"wrote {args.out}/")
+    if late.first is not None:
+        print(f"{late.first} came after the run (the motors were stopped): exiting")
+        return 1
     return 0 if result.completed else 1
 
 
@@ -176,12 +182,17 @@ def _sim(args: argparse.Namespace) -> int:
     faults = BoardFaults(drop=frozenset(args.drop), **_late(args.late), **_pair(
         args.stuck, "stuck_channel", "stuck_from"), **_pair(args.switch, "switch_bit",
                                                             "switch_from"))
-    board = paper_board(profile, realtime=args.realtime, faults=faults)
+    if args.host_timeout_ms is not None and not args.host_timeout_ms > 0:
+        raise ConfigError(f"--host-timeout-ms must be > 0, got {args.host_timeout_ms:g}")
+    board = paper_board(profile, realtime=args.realtime, faults=faults,
+                        host_timeout=None if args.host_timeout_ms is None
+                        else args.host_timeout_ms / 1e3)
+    client = _address(args.client) if args.client is not None else None
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda s, f: done.set())
     # real time: SCHED_FIFO where permitted; the serving and clock threads inherit it
     with realtime_section(enabled=args.realtime) as rt:
-        server = UdpBoardServer(board, args.host, args.port).start()
+        server = UdpBoardServer(board, args.host, args.port, client=client).start()
         print(f"listening on udp {args.host}:{server.port}", flush=True)
         if args.realtime:
             print(f"real time: {rt.describe()}", file=sys.stderr)
@@ -191,8 +202,21 @@ def _sim(args: argparse.Namespace) -> int:
             pass
         finally:
             server.stop()
-    print(f"served {board.reads} reads, {board.samples} samples", file=sys.stderr)
+    print(f"served {board.reads} reads, {board.samples} samples, {server.sessions} sessions; "
+          f"ignored {server.ignored} datagrams from {server.ignored_peers} other peers; "
+          f"host-loss timeouts {board.host_losses}", file=sys.stderr)
     return 0
+
+
+def _address(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        number = int(port)
+    except ValueError:
+        number = -1
+    if not host or not 0 < number < 65536:
+        raise ConfigError(f"--client wants HOST:PORT (port 1..65535), got {text!r}")
+    return host, number
 
 
 def _late(text: str | None) -> dict[str, float]:
@@ -241,6 +265,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--timeout-ms", type=float, default=None,
                    help="udp: reply timeout before a retry (default 50, real time 5)")
     p.add_argument("--retries", type=int, default=3, help="udp: retries of one transfer")
+    p.add_argument("--local-port", type=int, default=None,
+                   help="udp: send from this port (for a board that serves only a named "
+                   "client: rtdac-sim --client)")
     p.add_argument("--list", action="store_true",
                    help="list the USB devices that could be the board, and exit")
     p.add_argument("--probe", type=int, default=0, metavar="N",
@@ -271,4 +298,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="fault: encoder CHANNEL stops counting at sample FROM")
     s.add_argument("--switch", default=None, metavar="BIT:FROM",
                    help="fault: digital input BIT reads 1 from sample FROM (a limit switch)")
+    s.add_argument("--host-timeout-ms", type=float, default=None, metavar="MS",
+                   help="model a host-loss watchdog: the PWM widths go to 0 when no write "
+                   "frame came for MS (default: none)")
+    s.add_argument("--client", default=None, metavar="HOST:PORT",
+                   help="serve only this peer (default: the first that sends a request; "
+                   "every other peer is ignored and counted)")
     s.set_defaults(func=_sim)

@@ -144,14 +144,19 @@ class UdpBackend(_Datagrams):
         How long one reply is awaited before the datagram is sent again [s].
     retries : int
         Datagrams sent again before the board is given up.
+    local_port : int, optional
+        Send from this port (a board serving only a named client); default: any.
     """
 
     name = "udp"
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, timeout: float = 0.05,
-                 retries: int = 5) -> None:
+                 retries: int = 5, local_port: int | None = None) -> None:
         if not (0 < port < 65536):
             raise TransportError(f"udp backend needs a port 1..65535, got {port}")
+        if local_port is not None and not (0 < local_port < 65536):
+            raise TransportError(f"udp local port must be 1..65535, got {local_port}")
+        self.local_port = local_port
         self.address = (host, int(port))
         self.timeout = float(timeout)
         self.retries = int(retries)
@@ -163,6 +168,10 @@ class UdpBackend(_Datagrams):
         """Open a socket connected to the board."""
         try:
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            if self.local_port is not None:  # on the address that reaches the board only
+                with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+                    probe.connect(self.address)
+                    sock.bind((probe.getsockname()[0], self.local_port))
             sock.connect(self.address)
         except OSError as exc:
             raise TransportError(f"udp {self.address[0]}:{self.address[1]}: "

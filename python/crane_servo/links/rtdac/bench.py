@@ -18,7 +18,7 @@ import numpy as np
 from ...errors import TransportError
 from ..realtime import realtime_section
 from .backends import UdpBackend
-from .codec import ReadFrame, encode_read, encode_write
+from .codec import LOGIC_0103_CONFIG, ReadFrame, encode_read, encode_write
 from .profile import Profile
 
 __all__ = ["board_process", "udp_exchange", "codec_rates"]
@@ -106,7 +106,7 @@ def codec_rates(profile: Profile, seconds: float = 0.5) -> dict[str, float]:
     """Frames per second of the codec: parse a read frame (and read its counters and
     inputs), build a write frame from a typed command (a new one each time); and the
     loop's whole write path, volts -> profile -> command -> bytes."""
-    data = encode_read(application="CRANE", config=(5, 5, 0, 0, 0, 0, 0, 0, 0),
+    data = encode_read(application="CRANE", config=LOGIC_0103_CONFIG,
                        encoder_counts=[0xFFFFFF00 + i for i in range(8)])
     base = profile.base_command()
     volts = np.linspace(-23.0, 23.0, 1000).tolist()  # Python floats, as the loop passes them

@@ -1,6 +1,6 @@
 """The RT-DAC/USB2 frame: 504 bytes, 252 little-endian 16-bit words (logic version 0103).
 
-Layout and rules are those of ``../shared/rtdac-usb2.md`` (the board's public, INTECO-derived
+Layout and rules are those of ``docs/guides/rtdac.md`` (from the board's public, INTECO-derived
 description):
 
 - *read* (board -> PC): the PC writes :data:`READ_REQUEST` (``FF 8F 00 00``) to EP 0x02 and
@@ -34,7 +34,7 @@ from ...errors import ProtocolError
 __all__ = ["FRAME_BYTES", "FRAME_WORDS", "READ_REQUEST", "WRITE_HEADER", "N_PWM",
            "N_ENCODERS", "N_TIMER_COUNTERS", "N_AD", "N_DA", "READ_DTYPE", "FrameError",
            "ConfigCounts", "ReadFrame", "WriteCommand", "encode_write", "decode_write",
-           "encode_read", "count_delta", "LOGIC_VERSION"]
+           "encode_read", "count_delta", "LOGIC_VERSION", "LOGIC_0103_CONFIG"]
 
 #: Words of a frame (read and write).
 FRAME_WORDS = 252
@@ -49,7 +49,8 @@ _HEADER_WORD = 0x8F0F
 LOGIC_VERSION = 0x0103
 #: PWM blocks in the layout (words 20 + 3i).
 N_PWM = 8
-#: Encoders in the layout (32-bit counters at words 53 + 2i).
+#: Encoders in the layout: logic 0103's encoders *with index*, 32-bit counters at words
+#: 53 + 2i (the logic has no plain encoders).
 N_ENCODERS = 8
 #: Timer-counters (32-bit counters at words 72 + 2i, within 70-77).
 N_TIMER_COUNTERS = 3
@@ -95,7 +96,8 @@ class ConfigCounts(NamedTuple):
     Attributes
     ----------
     pwm, encoder, encoder_index, timer : int
-        Word 6, bits 0, 4, 8, 12.
+        Word 6, bits 0, 4, 8, 12. ``encoder`` counts plain encoders, ``encoder_index`` the
+        encoders with index: the counters at words 53 + 2i are those.
     counter, timer_counter, generator, frequency_meter : int
         Word 7, bits 0, 4, 8, 12.
     chrono : int
@@ -111,6 +113,18 @@ class ConfigCounts(NamedTuple):
     generator: int
     frequency_meter: int
     chrono: int
+
+    @property
+    def encoders(self) -> int:
+        """Encoders of both kinds, plain and with index (logic 0103: 0 + 8)."""
+        return self.encoder + self.encoder_index
+
+
+#: The configuration counts of a board with logic 0103 (its public driver): word 6 = 8 PWM,
+#: 0 plain encoders, 8 encoders with index, 0 timers (0x0808). Words 7 and 8 are not in the
+#: public description: 0 here.
+LOGIC_0103_CONFIG = ConfigCounts(pwm=8, encoder=0, encoder_index=8, timer=0, counter=0,
+                                 timer_counter=0, generator=0, frequency_meter=0, chrono=0)
 
 
 def _check_length(data: bytes | bytearray | memoryview, what: str) -> None:
@@ -163,6 +177,12 @@ class ReadFrame:
         w1, w2, w3 = (int(v) for v in self.record["app"])
         raw = bytes((w3 >> 8, w3 & 0xFF, w2 >> 8, w2 & 0xFF, w1 >> 8, w1 & 0xFF))
         return raw.decode("latin-1")
+
+    @property
+    def identity(self) -> bytes:
+        """Words 0-8 (logic version, name, date, configuration): the same in every frame of
+        one board."""
+        return self._data[:18]
 
     @property
     def synthesis_date(self) -> int:

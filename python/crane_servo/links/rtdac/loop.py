@@ -12,8 +12,12 @@ velocities) plus the raw counters, the widths written and the loop's timing
 configuration counts against the profile, holds the encoder resets until the first control
 write) and stops: whatever ends the run -- its end, a limit switch, too many late samples in a
 row, a controller fault, a tracking error beyond the profile's guard, a lost link, an
-exception, Ctrl-C -- the last frame written puts every PWM width at its stop width (0), with
-SIGINT held off while it is written.
+exception, a signal (SIGINT, SIGTERM, SIGHUP, SIGQUIT: :mod:`..stop_signals`) -- the last
+frame written puts every PWM width at its stop width (0) and is read back (confirmed), with
+the signals held off while it is written; the result says how the run ended
+(:attr:`RtdacResult.ended`). Every read frame's identification (logic version, application
+name, date, configuration words) must be the one of connect: a frame that is not the board's
+stops the run before anything in it (a limit switch, a counter) is used.
 
 Pacing: *lockstep* (the simulated board advances one ``ts`` per write: deterministic, as fast
 as the link) or *real time* (read ``k`` at ``t0 + k ts`` on :func:`time.perf_counter`, sleep
@@ -24,11 +28,9 @@ from __future__ import annotations
 
 import contextlib
 import math
-import signal
-import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -44,9 +46,10 @@ from ..realtime import realtime_section
 from .backends import Backend
 from .codec import ConfigCounts, ReadFrame, WriteCommand, count_delta, encode_write
 from .profile import AXES, MOTORS, Profile
+from ..stop_signals import SignalGuard, Signalled
 
 __all__ = ["RTDAC_EXTRA_COLUMNS", "RTDAC_COLUMNS", "BoardInfo", "BoardSession", "SafeStop",
-           "LoopTiming", "RtdacResult", "run_rtdac"]
+           "ForeignFrame", "LoopTiming", "RtdacResult", "run_rtdac"]
 
 #: Columns beyond the paper trace's: raw 32-bit counters, widths written, digital words,
 #: loop timing (read time since the start, read + write transfer time, period, late flag).
@@ -62,6 +65,11 @@ _SPIN = 2.0e-4
 
 class SafeStop(CraneServoError):
     """A condition that ends the run with the motors stopped (limit switch, late samples...)."""
+
+
+class ForeignFrame(SafeStop):
+    """A read frame that cannot be the board's: its identification words differ from those
+    of connect (another logic, garbage, a board swapped or restarted)."""
 
 
 @dataclass(frozen=True)
@@ -102,6 +110,7 @@ class BoardSession:
         self._channels = [e.channel for e in self._axes]
         self._offset = [e.home_counts(h) for e, h in zip(self._axes, self.home)]
         self._reference: list[int] | None = None
+        self._identity = b""
         self.last_written: WriteCommand | None = None
         self.info: BoardInfo | None = None
 
@@ -112,7 +121,7 @@ class BoardSession:
         ------
         ConfigError
             The board is not the profile's (logic version, application, too few PWM
-            channels or encoders).
+            channels or encoders, plain and with index: logic 0103 has 8 with index).
         TransportError
             It does not answer.
         """
@@ -130,13 +139,40 @@ class BoardSession:
                               f"expects {p.application!r}")
         need_pwm = 1 + max(m.pwm_channel for m in p.motors.values())
         need_enc = 1 + max(self._channels)
-        if info.config.pwm < need_pwm or info.config.encoder < need_enc:
-            raise ConfigError(f"{where}: the logic has {info.config.pwm} PWM and "
-                              f"{info.config.encoder} encoders; the profile uses PWM up to "
-                              f"{need_pwm - 1} and encoders up to {need_enc - 1}")
+        have = info.config
+        if have.pwm < need_pwm or have.encoders < need_enc:  # both kinds of encoder count
+            raise ConfigError(f"{where}: the logic has {have.pwm} PWM and {have.encoders} "
+                              f"encoders ({have.encoder} plain, {have.encoder_index} with "
+                              f"index); the profile uses PWM up to {need_pwm - 1} and "
+                              f"encoders up to {need_enc - 1}")
         self._write(p.base_command(reset_encoders=True))  # held until the first control write
-        self.info = info
+        self.info, self._identity = info, frame.identity
         return info
+
+    def _frame(self) -> ReadFrame:
+        """Read a frame; after connect, one with another identification is refused."""
+        frame = ReadFrame.parse(self.backend.read())
+        if self.info is not None and frame.identity != self._identity:
+            raise ForeignFrame(self._foreign(frame, self.info))
+        return frame
+
+    def _foreign(self, frame: ReadFrame, info: BoardInfo) -> str:
+        """One line: what of ``frame``'s identification differs from the board's."""
+        what = []
+        if frame.logic_version != info.logic_version:
+            what.append(f"logic version 0x{frame.logic_version:04x} (on connect "
+                        f"0x{info.logic_version:04x})")
+        if frame.application != info.application:
+            what.append(f"application {frame.application!r} (on connect "
+                        f"{info.application!r})")
+        if frame.synthesis_date != info.synthesis_date:
+            what.append(f"synthesis date 0x{frame.synthesis_date:08x} (on connect "
+                        f"0x{info.synthesis_date:08x})")
+        if frame.config != info.config:
+            words = " ".join(f"{int(w):04x}" for w in frame.words[6:9])
+            what.append(f"configuration words 6-8 {words}")
+        return (f"read frame {self.backend.counters.reads} is not the board's: "
+                f"{'; '.join(what)}")
 
     def _write(self, cmd: WriteCommand) -> None:
         frame = encode_write(cmd)  # refuses a bad value before anything is sent
@@ -144,8 +180,14 @@ class BoardSession:
         self.last_written = cmd
 
     def read(self) -> tuple[np.ndarray, list[int], int]:
-        """Read the board: ``(y [m, m, rad], raw counters of x, l, theta, input word)``."""
-        frame = ReadFrame.parse(self.backend.read())
+        """Read the board: ``(y [m, m, rad], raw counters of x, l, theta, input word)``.
+
+        Raises
+        ------
+        ForeignFrame
+            The frame's identification is not the board's (nothing of it is used).
+        """
+        frame = self._frame()
         raw = frame.encoder_counts
         counts = [int(raw[ch]) for ch in self._channels]
         if self._reference is None:  # the first read after the reset: the zero of the run
@@ -161,34 +203,23 @@ class BoardSession:
         return cmd
 
     def safe_stop(self) -> str | None:
-        """Write the stop frame (every PWM at its stop width), close; None or what failed."""
+        """Write the stop frame (every PWM at its stop width), read the widths back, close;
+        None, or what failed (not written, or not confirmed)."""
         error: str | None = None
+        stop = list(self.safe.pwm_width)
         for _ in range(_STOP_TRIES):
             try:
                 self._write(self.safe)
-                error = None
-                break
+                widths = ReadFrame.parse(self.backend.read()).pwm_width.tolist()
+                if widths == stop:
+                    error = None
+                    break
+                error = f"the board reads PWM widths {widths} after the stop frame {stop}"
             except CraneServoError as exc:
                 error = str(exc)
         with contextlib.suppress(Exception):
             self.backend.close()
         return error
-
-
-@contextlib.contextmanager
-def _sigint_held() -> Iterator[None]:
-    """Hold SIGINT off (main thread only) while the stop frame is written; re-raise after."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    got: list[int] = []
-    old = signal.signal(signal.SIGINT, lambda s, f: got.append(s))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-    if got:
-        raise KeyboardInterrupt
 
 
 @dataclass
@@ -235,11 +266,15 @@ class RtdacResult:
     stopped : str or None
         Why the run ended early (None: it completed).
     stop_error : str or None
-        Why the stop frame could not be written (None: it was).
+        Why the stop frame could not be written or confirmed (None: it was both).
     last_command : WriteCommand or None
         The last frame written.
     link : dict
         The backend's counters.
+    ended : str
+        How the run ended: ``"completed"``, ``"signal SIGTERM"`` (or the signal's name),
+        ``"safe stop"`` (a limit switch, a fault, the guards), ``"board fault"`` (a frame
+        that is not the board's), ``"link lost"``.
     """
 
     run: Run
@@ -249,6 +284,7 @@ class RtdacResult:
     stop_error: str | None
     last_command: WriteCommand | None
     link: dict[str, int]
+    ended: str = "completed"
 
     @property
     def completed(self) -> bool:
@@ -259,7 +295,8 @@ class RtdacResult:
         """JSON-ready: board, timing, link, how it ended."""
         return {"board": None if self.board is None else self.board.as_dict(),
                 "samples": len(self.run.trace), "timing": self.timing.as_dict(),
-                "link": self.link, "stopped": self.stopped, "stop_error": self.stop_error,
+                "link": self.link, "ended": self.ended, "stopped": self.stopped,
+                "stop_error": self.stop_error, "stop_confirmed": self.stop_error is None,
                 "last_frame_safe": None if self.last_command is None
                 else bool(self.last_command.all_pwm_zero)}
 
@@ -299,8 +336,8 @@ def run_rtdac(gains: Gains, scenario: Scenario, backend: Backend, profile: Profi
     Returns
     -------
     RtdacResult
-        The run, however it ended; the stop frame has been written (or ``stop_error`` says
-        why not).
+        The run, however it ended (a stop signal included: see :mod:`..stop_signals`); the
+        stop frame has been written and read back (or ``stop_error`` says why not).
     """
     config = scenario.controller_config(gains)
     trips = _trips(gains, scenario)
@@ -317,19 +354,24 @@ def run_rtdac(gains: Gains, scenario: Scenario, backend: Backend, profile: Profi
     trace = Trace(total, RTDAC_COLUMNS)
     timing = LoopTiming(realtime, ts)
     stopped: str | None = None
+    ended = "completed"
     board: BoardInfo | None = None
     final_y: np.ndarray | None = None
     late_in_row = 0
     late_limit = profile.late_after * ts
+    guard = SignalGuard()  # a stop signal in connect is held: acted on once it has answered
+    stack = contextlib.ExitStack()
+    stack.enter_context(guard)
     try:
         board = session.connect()  # refuses a wrong board before a motor frame is written
     except BaseException:
         with contextlib.suppress(Exception):
             backend.close()
+        stack.close()
         raise
-    stack = contextlib.ExitStack()
     try:
         try:
+            guard.arm()
             controller.reset(*home)
             # real time: SCHED_FIFO where permitted, no collector pause mid-sample
             timing.scheduling = stack.enter_context(
@@ -398,22 +440,29 @@ def run_rtdac(gains: Gains, scenario: Scenario, backend: Backend, profile: Profi
             if realtime:
                 _wait_until(t0 + k * ts)
             final_y = session.read()[0]  # the state after the last step, for the trip figures
-        except SafeStop as exc:
-            stopped = str(exc)
-        except KeyboardInterrupt:
-            stopped = "interrupted (SIGINT / Ctrl-C)"
-        except (TransportError, ProtocolError) as exc:
-            stopped = f"link: {exc}"
+        finally:
+            guard.hold()  # from here a signal waits: the stop frame is written and read back
+    except Signalled as exc:  # (also one that came just as the loop ended)
+        stopped, ended = f"interrupted by signal {exc.name}", f"signal {exc.name}"
+    except KeyboardInterrupt:  # SIGINT's own handler, where the guard could not be set
+        stopped, ended = "interrupted (SIGINT / Ctrl-C)", "signal SIGINT"
+    except ForeignFrame as exc:
+        stopped, ended = str(exc), "board fault"
+    except SafeStop as exc:
+        stopped, ended = str(exc), "safe stop"
+    except (TransportError, ProtocolError) as exc:
+        stopped, ended = f"link: {exc}", "link lost"
     finally:
-        with _sigint_held():
-            stop_error = session.safe_stop()
+        stop_error = session.safe_stop()
         stack.close()
+    if guard.first is not None and stopped is None:  # it came while the motors stopped
+        stopped, ended = f"interrupted by signal {guard.first}", f"signal {guard.first}"
     if progress is not None:
         progress(scenario.name, len(trace), total)
     run = _run_of(gains, scenario, trace, trips, final_y, scalar, backend.name, config.n_final,
                   n_trip)
     return RtdacResult(run, board, timing, stopped, stop_error, session.last_written,
-                       backend.counters.as_dict())
+                       backend.counters.as_dict(), ended)
 
 
 def _wait_until(due: float) -> None:

@@ -1,6 +1,6 @@
 """The crane profile: how a crane is wired to its RT-DAC/USB2 board.
 
-Everything ``../shared/rtdac-usb2.md`` marks as an *assumption* lives here, in a TOML (or JSON)
+Everything ``docs/guides/rtdac.md`` marks as an *assumption* lives here, in a TOML (or JSON)
 file read with :func:`load_profile` and checked field by field (errors read ``FILE: FIELD:
 RULE``): the USB IDs and endpoints, which encoder channel is which axis and its metres (or
 radians) per count and sign, which PWM channel drives which motor with what prescaler, how the
@@ -33,6 +33,7 @@ from typing import Literal
 
 from ...errors import ConfigError
 from ...files.document import Document, read_document
+from ...files.limits import ROPE_MAX_M, UINT32_MAX, VOLTAGE_MAX_V
 from .codec import N_ENCODERS, N_PWM, WriteCommand
 
 __all__ = ["EncoderAxis", "Motor", "Switch", "UsbSettings", "Profile", "load_profile",
@@ -323,17 +324,18 @@ def _encoder(doc: Document, axis: str) -> EncoderAxis:
     t = doc.table(axis, required=True)
     channel = t.integer("channel", required=True, min=0, max=N_ENCODERS - 1)
     if t.has("per_count"):
-        per = t.number("per_count", min=0, min_exclusive=True)
+        per = t.number("per_count", min=0, min_exclusive=True, max=1.0)  # m or rad a count
         for key in ("counts_per_rev", "pulley_radius_m"):
             if t.has(key):
                 raise t.error(key, "give either per_count or counts_per_rev (with "
                                    "pulley_radius_m for x and l), not both")
     else:
-        n = t.integer("counts_per_rev", required=True, min=1)
+        n = t.integer("counts_per_rev", required=True, min=1, max=UINT32_MAX)
         if axis == "theta":
             per = 2 * math.pi / n  # the same expression as CraneParams.resolution
         else:
-            r = t.number("pulley_radius_m", required=True, min=0, min_exclusive=True)
+            r = t.number("pulley_radius_m", required=True, min=0, min_exclusive=True,
+                         max=ROPE_MAX_M)
             per = 2 * math.pi * r / n
     sign = t.integer("sign", 1)
     if sign not in (1, -1):
@@ -358,7 +360,8 @@ def _motor(doc: Document, axis: str) -> Motor:
     else:
         offset = t.integer("offset_zero", 1 << (bits - 1), min=1, max=(1 << bits) - 2)
         level = True
-    volts = t.number("volts_full_scale", required=True, min=0, min_exclusive=True)
+    volts = t.number("volts_full_scale", required=True, min=0, min_exclusive=True,
+                     max=VOLTAGE_MAX_V)
     polarity = t.integer("polarity", 1)
     if polarity not in (1, -1):
         raise t.error("polarity", f"must be 1 or -1, got {polarity}")
@@ -437,8 +440,8 @@ def load_profile(path: str | Path) -> Profile:
                               max=(1 << _DIO_BITS) - 1)
     d.done()
     lp = doc.table("loop")
-    max_late = lp.integer("max_late_in_row", 3, min=1)
-    late_after = lp.number("late_after", 1.0, min=0, min_exclusive=True)
+    max_late = lp.integer("max_late_in_row", 3, min=1, max=UINT32_MAX)
+    late_after = lp.number("late_after", 1.0, min=0, min_exclusive=True, max=1000.0)  # of Ts
     lp.done()
     doc.done()
     return Profile(name, str(path), usb, None if version < 0 else version,

@@ -9,6 +9,7 @@ from typing import Any
 from ...design.gains import Gains
 from ...experiments.acceptance import check_run, passed
 from ...experiments.report import metrics_table, write_outputs
+from ...files.writers import summary_text
 from .loop import RtdacResult
 from .profile import Profile
 
@@ -36,7 +37,7 @@ def write_rtdac_outputs(result: RtdacResult, gains: Gains, profile: Profile,
                         "acceptance": {r.criterion.name: {"worst": r.worst, "ok": r.ok}
                                        for r in checks},
                         "acceptance_passed": bool(checks) and passed(checks)}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "summary.json").write_text(summary_text(summary))
     return out
 
 
@@ -48,7 +49,8 @@ def rtdac_lines(result: RtdacResult) -> list[str]:
     lines = []
     if b is not None:
         lines.append(f"board: logic 0x{b.logic_version:04x}, application {b.application!r}, "
-                     f"{b.config.pwm} PWM, {b.config.encoder} encoders")
+                     f"{b.config.pwm} PWM, {b.config.encoder} encoders, "
+                     f"{b.config.encoder_index} encoders with index")
     lines.append(f"{len(result.run.trace)} samples, {t['pacing']}; exchange (read + write) "
                  f"p50 {ex['p50_us']} us, p99 {ex['p99_us']} us; link {result.link}")
     if result.timing.realtime:
@@ -59,11 +61,11 @@ def rtdac_lines(result: RtdacResult) -> list[str]:
         lines.append(metrics_table({result.run.scenario.name: result.run}))
         lines += [r.line() for r in acceptance(result)]
     if result.stopped:
-        lines.append(f"stopped: {result.stopped}")
+        lines.append(f"stopped ({result.ended}): {result.stopped}")
     if result.stop_error:
-        lines.append(f"THE STOP FRAME WAS NOT WRITTEN: {result.stop_error} -- switch the "
-                     f"power interface off")
+        lines.append(f"THE STOP FRAME WAS NOT WRITTEN OR NOT READ BACK: {result.stop_error} "
+                     f"-- switch the power interface off")
     elif result.last_command is not None:
-        lines.append("motors stopped: last frame written has every PWM width at "
-                     f"{'0' if result.last_command.all_pwm_zero else 'its stop width'}")
+        lines.append("motors stopped: last frame written (and read back) has every PWM "
+                     f"width at {'0' if result.last_command.all_pwm_zero else 'its stop width'}")
     return lines

@@ -17,15 +17,26 @@ per plant step, so a repeated read returns the same counts.
 
 Fault modes for tests (:class:`BoardFaults`): dropped replies, late replies, a stuck encoder,
 an active limit switch. Every write frame received can be kept (``record``): the tests check
-the last one.
+the last one. A host-loss timeout (``host_timeout``, off by default: whether the real board
+has one is not known) models a watchdog: no write frame for that long, and the PWM widths go
+to 0, as a host killed mid-run (SIGKILL, power loss) leaves them.
+
+The board reports what a board with logic 0103 reports (:data:`DEFAULT_CONFIG_COUNTS`: 8 PWM,
+8 encoders with index, no plain encoders).
 
 :class:`UdpBoardServer` serves a board over UDP (``crane-servo rtdac-sim``), on 127.0.0.1
 unless told otherwise: datagrams are ``seq (u16 LE) + the USB bytes``; a write is applied once
-per ``seq`` and acknowledged with ``seq`` alone.
+per ``seq`` and acknowledged with ``seq`` alone. It serves one client per session: the one
+named, or the first peer that sends a well-formed request; every other peer's datagrams are
+counted and dropped unanswered. A session ends when its client has been silent for
+``session_idle`` seconds (the next run is a new client).
 """
 
 from __future__ import annotations
 
+import contextlib
+import math
+import select
 import socket
 import threading
 import time
@@ -40,16 +51,16 @@ from ...sim.encoders import Encoders
 from ...sim.options import PlantOptions
 from ...sim.plant import CranePlant
 from .backends import SEQ
-from .codec import (FRAME_BYTES, LOGIC_VERSION, N_ENCODERS, READ_REQUEST, WRITE_HEADER,
-                    FrameError, WriteCommand, decode_write, encode_read)
+from .codec import (FRAME_BYTES, LOGIC_0103_CONFIG, LOGIC_VERSION, N_ENCODERS, N_PWM,
+                    READ_REQUEST, WRITE_HEADER, FrameError, WriteCommand, decode_write,
+                    encode_read)
 from .profile import AXES, Profile
 
 __all__ = ["BoardFaults", "SimBoard", "UdpBoardServer", "DEFAULT_CONFIG_COUNTS", "paper_board"]
 
 #: Configuration counts the simulated board reports (PWM, encoder, encoder-with-index, timer;
-#: counter, timer-counter, generator, frequency meter; chrono): the INTECO 3D crane's five
-#: encoders and three drives, rounded up.
-DEFAULT_CONFIG_COUNTS = (5, 5, 0, 0, 0, 0, 0, 0, 0)
+#: counter, timer-counter, generator, frequency meter; chrono): logic 0103's.
+DEFAULT_CONFIG_COUNTS = tuple(LOGIC_0103_CONFIG)
 
 
 @dataclass(frozen=True)
@@ -101,14 +112,22 @@ class SimBoard:
         Configuration counts reported.
     record : bool
         Keep every write frame received (:attr:`writes`).
+    host_timeout : float, optional
+        Host-loss timeout [s]: with no write frame for this long the PWM widths go to 0
+        (:meth:`watch_host`; None: no timeout).
     """
 
     def __init__(self, profile: Profile, plant: CranePlant, ts: float, *,
                  realtime: bool = False, faults: BoardFaults = BoardFaults(),
                  application: str = "CRANE", config_counts: Sequence[int] = DEFAULT_CONFIG_COUNTS,
-                 record: bool = False) -> None:
+                 record: bool = False, host_timeout: float | None = None) -> None:
         if not ts > 0:
             raise ConfigError(f"the board needs ts > 0, got {ts!r}")
+        if host_timeout is not None and not host_timeout > 0:
+            raise ConfigError(f"the host-loss timeout must be > 0 s, got {host_timeout!r}")
+        self.host_timeout = host_timeout
+        self.host_losses = 0  # times the timeout put the PWM at 0
+        self._last_write_at: float | None = None
         self.profile, self.plant, self.ts = profile, plant, float(ts)
         self.realtime, self.faults = realtime, faults
         self.application = profile.application or application
@@ -192,8 +211,27 @@ class SimBoard:
 
     def _run_clock(self) -> None:
         while not self._stop.is_set():
-            due = self.run_due(time.perf_counter())
+            now = time.perf_counter()
+            due = min(self.run_due(now), now + self.watch_host(now))
             self._stop.wait(max(0.0, due - time.perf_counter()))
+
+    def watch_host(self, now: float) -> float:
+        """The host-loss timeout at ``now`` (a :func:`time.perf_counter` time): PWM widths to 0
+        when no write frame came for ``host_timeout``; return how long until it must look
+        again [s] (inf: nothing to watch)."""
+        if self.host_timeout is None or self._last_write_at is None:
+            return math.inf
+        left = self._last_write_at + self.host_timeout - now
+        if left > 0:
+            return left
+        with self.lock:
+            self._last_write_at = None  # fired: watched again from the next write
+            if any(self._last.pwm_width):
+                self._last = self._last.with_pwm((0,) * N_PWM)
+                # what the widths at 0 apply (full reverse with an offset encoding)
+                self._u = self.profile.voltages(self._last)
+                self.host_losses += 1
+        return math.inf
 
     # -- frames ---------------------------------------------------------------------------
     def inputs(self) -> int:
@@ -219,6 +257,7 @@ class SimBoard:
         cmd = decode_write(frame)
         if self.writes is not None:
             self.writes.append(bytes(frame))
+        self._last_write_at = time.perf_counter()
         self._last = cmd
         self._u = self.profile.voltages(cmd)
         was = self._reset_mask
@@ -235,6 +274,7 @@ class SimBoard:
 
         A malformed datagram gets no reply (as a board ignores a bad transfer).
         """
+        self.watch_host(time.perf_counter())  # a frame after the timeout finds it fired
         if len(datagram) < SEQ.size:
             return None
         seq = datagram[:SEQ.size]
@@ -277,19 +317,37 @@ class SimBoard:
 
 def paper_board(profile: Profile, *, plant_options: PlantOptions | None = None,
                 crane: CraneParams | None = None, ts: float = 0.01, realtime: bool = False,
-                faults: BoardFaults = BoardFaults(), record: bool = False) -> SimBoard:
+                faults: BoardFaults = BoardFaults(), record: bool = False,
+                host_timeout: float | None = None) -> SimBoard:
     """A board with the paper's crane at the start of its trips (x = 0.05 m, l = 0.25 m, at
     rest), as ``crane-servo paper``'s plant (same parameters and options)."""
     start = paper_trajectories()
     initial = np.array([start.travel.start, 0.0, start.hoist.start, 0.0, 0.0, 0.0])
     plant = CranePlant(crane or paper_crane(), plant_options or PlantOptions(), initial)
-    return SimBoard(profile, plant, ts, realtime=realtime, faults=faults, record=record)
+    return SimBoard(profile, plant, ts, realtime=realtime, faults=faults, record=record,
+                    host_timeout=host_timeout)
+
+
+def _is_request(data: memoryview) -> bool:
+    """A datagram a client of the board sends: ``seq`` + the read request or a write frame."""
+    payload = data[SEQ.size:]
+    return payload == READ_REQUEST or (len(payload) == FRAME_BYTES
+                                       and payload[:2] == WRITE_HEADER)
+
+
+#: Receive buffer asked for the board's sockets [bytes]: a burst is taken in, not dropped.
+_RCVBUF = 1 << 20
+#: Datagrams of other peers read in a row before the client's queue is looked at again.
+_BATCH = 64
+#: SO_REUSEPORT (Linux, BSD, macOS): the session's own socket on the board's port.
+_REUSEPORT: int | None = getattr(socket, "SO_REUSEPORT", None)
 
 
 @dataclass
 class UdpBoardServer:
     """Serve a :class:`SimBoard` over UDP from a thread (which also runs a real-time
-    board's clock: one thread, so a reply never waits for another thread's turn).
+    board's clock: one thread, so a reply never waits for another thread's turn), to one
+    client per session (see the module docstring).
 
     Parameters
     ----------
@@ -299,49 +357,139 @@ class UdpBoardServer:
         Address to listen on (127.0.0.1).
     port : int
         Port (0: an ephemeral one; :attr:`port` tells which).
+    client : (str, int), optional
+        The only peer served (None: the first that sends a well-formed request, for each
+        session).
+    session_idle : float
+        A session's client silent this long [s] ends the session.
+
+    Attributes
+    ----------
+    ignored : int
+        Datagrams from peers other than the session's client (dropped unanswered).
+    ignored_peers : int
+        How many such peers (distinct addresses, counted up to 65536).
+    sessions : int
+        Sessions served.
     """
 
     board: SimBoard
     host: str = "127.0.0.1"
     port: int = 0
+    client: tuple[str, int] | None = None
+    session_idle: float = 2.0
+    ignored: int = field(default=0, init=False)
+    sessions: int = field(default=0, init=False)
+    _others: set[tuple[str, int]] = field(default_factory=set, init=False, repr=False)
     _sock: socket.socket | None = field(default=None, init=False, repr=False)
     _thread: threading.Thread | None = field(default=None, init=False, repr=False)
     _stop: threading.Event = field(default_factory=threading.Event, init=False, repr=False)
 
+    @property
+    def ignored_peers(self) -> int:
+        """Distinct peers whose datagrams were ignored."""
+        return len(self._others)
+
     def start(self) -> "UdpBoardServer":
         """Bind, start the board's clock (real time) and the serving thread."""
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock = self._socket()
         sock.bind((self.host, self.port))
-        sock.settimeout(0.05)  # the loop looks at the stop flag this often
         self._sock = sock
         self.port = sock.getsockname()[1]
         self._thread = threading.Thread(target=self.serve, name="rtdac-sim-udp", daemon=True)
         self._thread.start()
         return self
 
+    @staticmethod
+    def _socket() -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, _RCVBUF)
+        if _REUSEPORT is not None:
+            sock.setsockopt(socket.SOL_SOCKET, _REUSEPORT, 1)
+        sock.setblocking(False)
+        return sock
+
+    def _session_socket(self, peer: tuple[str, int]) -> socket.socket | None:
+        """A second socket on the board's port, connected to the session's client: the
+        kernel queues the client's datagrams there, apart from any other peer's (a flood
+        fills the first socket's queue, not this one). None where the platform has no
+        SO_REUSEPORT (the client then shares the first queue)."""
+        if _REUSEPORT is None:
+            return None
+        sock = self._socket()
+        try:
+            sock.bind((self.host, self.port))
+            sock.connect(peer)
+        except OSError:
+            sock.close()
+            return None
+        return sock
+
     def serve(self) -> None:
-        """Answer datagrams until :meth:`stop`."""
-        sock = self._sock
-        assert sock is not None
+        """Answer the session's client until :meth:`stop`; drop (and count) every other
+        peer's datagrams."""
+        main = self._sock
+        assert main is not None
         board = self.board
-        while not self._stop.is_set():
-            if board.realtime:  # the clock in this thread: no second thread to wait for
+        buf = bytearray(FRAME_BYTES + 64)
+        view = memoryview(buf)
+        peer = self.client
+        own = None if peer is None else self._session_socket(peer)
+        self.sessions = int(peer is not None)
+        heard = time.perf_counter()
+        try:
+            while not self._stop.is_set():
                 now = time.perf_counter()
-                sock.settimeout(min(0.05, max(1e-4, board.run_due(now) - now)))
-            try:
-                data, peer = sock.recvfrom(FRAME_BYTES + 64)
-            except socket.timeout:
-                continue
-            except OSError:
-                break
-            if board.realtime:
-                board.run_due(time.perf_counter())  # a tick due while waiting comes first
-            reply = board.handle(data)
-            if reply is not None:
-                try:
-                    sock.sendto(reply, peer)
-                except OSError:
-                    pass
+                wait = board.watch_host(now)  # the host-loss timeout, when it has one
+                if board.realtime:  # the clock in this thread: no second one to wait for
+                    wait = min(wait, board.run_due(now) - now)
+                if peer is not None and self.client is None \
+                        and now - heard > self.session_idle:
+                    peer = None  # its client went quiet: the next one is a new session
+                    if own is not None:
+                        own.close()
+                        own = None
+                socks = [main] if own is None else [own, main]
+                try:  # 50 ms at most: the stop flag
+                    ready = select.select(socks, [], [], min(0.05, max(1e-4, wait)))[0]
+                except (OSError, ValueError):
+                    break
+                if board.realtime:
+                    board.run_due(time.perf_counter())  # a tick due while waiting comes first
+                if own is not None and own in ready:  # the client first, always
+                    with contextlib.suppress(OSError):  # an ICMP error of a reply
+                        n = own.recv_into(buf)
+                        heard = time.perf_counter()
+                        reply = board.handle(bytes(view[:n]))
+                        if reply is not None:
+                            own.send(reply)
+                    continue
+                if main not in ready:
+                    continue
+                for _ in range(_BATCH):  # a bounded batch: then the client's queue again
+                    try:
+                        n, source = main.recvfrom_into(buf)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    except OSError:
+                        continue  # an ICMP error of an earlier reply
+                    if peer is None and _is_request(view[:n]):
+                        peer, heard = source, time.perf_counter()
+                        self.sessions += 1
+                        own = self._session_socket(peer)
+                    if source != peer:
+                        self.ignored += 1  # another peer: dropped, never answered
+                        if len(self._others) < 65536:
+                            self._others.add(source)
+                        continue
+                    heard = time.perf_counter()
+                    reply = board.handle(bytes(view[:n]))
+                    if reply is not None:
+                        with contextlib.suppress(OSError):
+                            main.sendto(reply, source)
+        finally:
+            if own is not None:
+                own.close()
 
     def stop(self) -> None:
         """Stop serving (bounded wait)."""
