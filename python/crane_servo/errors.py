@@ -8,6 +8,7 @@ from __future__ import annotations
 
 __all__ = [
     "CraneServoError",
+    "ClusterError",
     "ConfigError",
     "DesignError",
     "LibraryError",
@@ -22,6 +23,11 @@ class CraneServoError(Exception):
 
 class ConfigError(CraneServoError, ValueError):
     """A parameter set or controller configuration is invalid."""
+
+
+class ClusterError(CraneServoError):
+    """A sweep's Dask cluster failed or was refused: unreachable or lost scheduler, no worker,
+    a worker without this crane_servo version."""
 
 
 class DesignError(CraneServoError):

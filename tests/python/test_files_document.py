@@ -52,7 +52,7 @@ def test_numbers_are_checked_against_their_bounds_with_the_dotted_field():
 
 def test_json_infinity_is_refused_as_not_finite(tmp_path):
     (tmp_path / "inf.json").write_text('{"x": Infinity}')
-    with pytest.raises(FileError, match="x: must be finite"):
+    with pytest.raises(FileError, match="x: must be (a )?finite"):  # files/limits.py
         read_document(tmp_path / "inf.json").number("x")
 
 

@@ -77,7 +77,7 @@ def test_targets_outside_the_crane_are_refused_naming_the_crane(tmp_path, change
     (lambda d: d.update(move=[]), "move", r"unknown key \(did you mean 'moves'\?\)"),
     (lambda d: d.update(plant={"mass_kg": -1.0}), r"plant\.mass_kg", "must be > 0"),
     (lambda d: d.update(plant={"travel": {"J_factor": 0.0}}), r"plant\.travel\.J_factor",
-     "must be > 0"),
+     "must be >= 0.001"),  # files/limits.py FACTOR_RANGE
     (lambda d: d.update(plant={"hoist": {"K_fctor": 2.0}}), r"plant\.hoist\.K_fctor",
      r"unknown key \(did you mean 'K_factor'\?\)"),
     (lambda d: d.update(plant={"sensors": {"noise_counts": [1.0, -1.0, 0.0]}}),

@@ -27,7 +27,10 @@ def _column_tolerances(items: Sequence[str]) -> dict[str, float]:
 def _run(args: argparse.Namespace) -> int:
     from ..experiments.compare import compare_traces
     from ..experiments.trace import Trace
+    from ..files.writers import check_output
 
+    if args.plot is not None:
+        check_output(args.plot, folder=False)  # before anything is read or drawn
     a, b = Trace.load(args.a), Trace.load(args.b)
     result = compare_traces(a, b, args.tolerance,
                             column_tolerances=_column_tolerances(args.column_tolerance),
@@ -57,5 +60,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--column", action="append", default=None, metavar="COL",
                    help="compare only this column (repeatable; default: all)")
     p.add_argument("--plot", default=None, metavar="PNG",
-                   help="write the overlay of both traces and their difference")
+                   help="write the overlay of both traces and their difference (a PNG file "
+                   "of exactly this name)")
     p.set_defaults(func=_run)

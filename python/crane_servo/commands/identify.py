@@ -8,6 +8,7 @@ import math
 from typing import Any, Sequence
 
 from ..errors import ConfigError, CraneServoError
+from ..files.limits import MASS_MAX_KG
 
 __all__ = ["register"]
 
@@ -21,24 +22,35 @@ def _loads(items: Sequence[str]) -> dict[str, float]:
             mass = float(value)
         except ValueError:
             sep = ""
-        if not sep or not name.strip() or not mass > 0:
-            raise ConfigError(f"--load wants LOG=KG with a mass > 0, got {item!r}")
+        if not sep or not name.strip() or not 0 < mass <= MASS_MAX_KG:
+            raise ConfigError(f"--load wants LOG=KG with a mass > 0 and <= {MASS_MAX_KG:g} "
+                              f"kg, got {item!r}")
         out[name.strip()] = mass
     return out
 
 
-def _check(args: argparse.Namespace, nominal: Any, identified: Any, ident: Any) -> None:
+def _check_scenario(args: argparse.Namespace, nominal: Any) -> Any:
+    """The ``--check`` scenario, read and checked against the nominal crane (before any log
+    is read or anything written)."""
+    from ..files.scenario import load_scenario
+
+    scenario = load_scenario(args.check, crane=nominal)
+    if not scenario.trips():
+        raise ConfigError(f"{args.check}: the scenario has no servo moves to check")
+    return scenario
+
+
+def _check(args: argparse.Namespace, scenario: Any, nominal: Any, identified: Any,
+           ident: Any) -> None:
     """Run the check scenario's servo moves on its plant (the scenario's differences applied
     to the *nominal* crane: the machine the logs came from) with the identified and the
     nominal design; print the identification errors and the paper's acceptance checks."""
     from ..experiments.acceptance import check_trips, criteria_for, passed
     from ..experiments.closed_loop import make_controller, run_loop
     from ..experiments.paper import Scenario
-    from ..files.scenario import load_scenario
     from ..identification.report import errors_against
     from ..sim.plant import CranePlant
 
-    scenario = load_scenario(args.check, crane=nominal)
     truth = scenario.plant.crane(nominal.params)
     errors = errors_against(ident, truth)
     print(f"identified vs the plant of {args.check}:")
@@ -47,8 +59,6 @@ def _check(args: argparse.Namespace, nominal: Any, identified: Any, ident: Any) 
                                         for k, v in errors.items() if k.startswith(axis)))
     print(f"  largest error {100 * max(abs(v) for v in errors.values()):.2f} %")
     trips = list(scenario.trips())
-    if not trips:
-        raise ConfigError(f"{args.check}: the scenario has no servo moves to check")
     init = scenario.initial
     for label, crane in (("identified", identified), ("nominal", nominal)):
         try:
@@ -74,7 +84,7 @@ def _check(args: argparse.Namespace, nominal: Any, identified: Any, ident: Any) 
 def _run(args: argparse.Namespace) -> int:
     from ..experiments.report import staged_folder
     from ..files.crane import load_crane
-    from ..files.writers import write_crane
+    from ..files.writers import check_output, write_crane
     from ..identification.estimate import identify, read_logs
     from ..identification.report import report_lines, write_report
 
@@ -82,7 +92,11 @@ def _run(args: argparse.Namespace) -> int:
         from .paper import paper_files
         args.crane = str(paper_files()[0])
         print("nominal crane: the paper's (Table I); give --crane FILE for yours")
+    check_output(args.out, folder=False)  # every refusal before the fit, and before any output
+    if args.report:
+        check_output(args.report, folder=True)
     nominal = load_crane(args.crane)
+    scenario = _check_scenario(args, nominal) if args.check else None
     loads = _loads(args.load)
     unknown = sorted(set(loads) - set(args.logs))
     if unknown:
@@ -94,13 +108,17 @@ def _run(args: argparse.Namespace) -> int:
     identified = dataclasses.replace(nominal, name=f"{nominal.name}_identified",
                                      params=ident.crane, source=None)
     if args.report:
+        # The report and the crane file, or neither: write_crane refuses a fit beyond the
+        # crane file's plausible ranges before it writes.
         with staged_folder(args.report) as stage:
             write_report(ident, nominal.params, stage, plots=not args.no_plots)
+            write_crane(identified, args.out)
         print(f"wrote the fit report to {args.report}/")
-    write_crane(identified, args.out)
+    else:
+        write_crane(identified, args.out)
     print(f"wrote {args.out}")
-    if args.check:
-        _check(args, nominal, load_crane(args.out), ident)
+    if scenario is not None:
+        _check(args, scenario, nominal, load_crane(args.out), ident)
     return 0
 
 

@@ -237,7 +237,7 @@ def save(fig: Figure, path: Path,
          rect: tuple[float, float, float, float] = (0.0, 0.02, 1.0, 1.0)) -> Path:
     """Lay out (within ``rect``, figure fraction), write as PNG and close a figure."""
     fig.tight_layout(rect=rect)
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, format="png")  # exactly ``path``: no ".png" appended
     plt.close(fig)
     return path
 

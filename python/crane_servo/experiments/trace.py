@@ -19,7 +19,9 @@ format from the suffix (CSV unless ``.npz``).
 from __future__ import annotations
 
 import csv
+import io
 import math
+import zipfile
 from pathlib import Path
 from typing import Iterator, Mapping
 
@@ -133,15 +135,15 @@ class Trace:
             (the message names the file, line and column).
         """
         try:
-            with open(path, newline="", encoding="utf-8") as fh:
-                reader = csv.reader(fh)
-                columns = tuple(next(reader, ()))
-                _check_header(path, columns)
-                rows = [_parse_row(path, reader.line_num, columns, row)
-                        for row in reader if row]
-        except OSError as exc:
-            raise TraceError(f"cannot read trace {path}: {exc.strerror or exc}") from None
-        except (UnicodeDecodeError, csv.Error) as exc:
+            text = _read(path).decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise TraceError(f"{path} is not a trace CSV ({exc})") from None
+        try:
+            reader = csv.reader(io.StringIO(text, newline=""))
+            columns = tuple(next(reader, ()))
+            _check_header(path, columns)
+            rows = [_parse_row(path, reader.line_num, columns, row) for row in reader if row]
+        except csv.Error as exc:
             raise TraceError(f"{path} is not a trace CSV ({exc})") from None
         return cls._of(columns, np.array(rows, dtype=float).reshape(len(rows), len(columns)))
 
@@ -160,13 +162,20 @@ class Trace:
         TraceError
             If the file cannot be read or does not hold a trace's ``columns`` and ``data``.
         """
+        from ..files.limits import MAX_TABLE_BYTES
+
+        raw = _read(path)
         try:
-            with np.load(path, allow_pickle=False) as npz:
+            if not zipfile.is_zipfile(io.BytesIO(raw)):  # e.g. a .npy renamed
+                raise ValueError("not a zip archive")
+            with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+                # the stored sizes, before anything is inflated: no zip bomb
+                if sum(i.file_size for i in npz.zip.infolist()) > MAX_TABLE_BYTES:
+                    raise ValueError(f"it inflates beyond {MAX_TABLE_BYTES // 2 ** 20} MiB")
                 columns = tuple(str(c) for c in npz["columns"])
                 data = np.asarray(npz["data"], dtype=float)
-        except OSError as exc:
-            raise TraceError(f"cannot read trace {path}: {exc.strerror or exc}") from None
-        except (KeyError, ValueError, EOFError) as exc:
+        except (KeyError, ValueError, TypeError, EOFError, OSError,
+                zipfile.BadZipFile) as exc:
             raise TraceError(f"{path} is not a trace .npz ({exc})") from None
         _check_header(path, columns)
         if data.ndim != 2 or data.shape[1] != len(columns):
@@ -189,6 +198,16 @@ class Trace:
         out.data = data
         out.n_filled = data.shape[0]
         return out
+
+
+def _read(path: str | Path) -> bytes:
+    """The bytes of a trace file: a regular file within the size limit (files/limits.py)."""
+    from ..files.limits import MAX_TABLE_BYTES, FileError, read_bytes
+
+    try:
+        return read_bytes(path, MAX_TABLE_BYTES)
+    except FileError as exc:  # "PATH: RULE"
+        raise TraceError(f"cannot read trace {exc}") from None
 
 
 def _int_text(value: float) -> str:

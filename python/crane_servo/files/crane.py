@@ -20,6 +20,9 @@ from ..design.gains import DesignSettings, Gains
 from ..errors import ConfigError, DesignError
 from ..model.params import AxisParams, AxisTrajectory, CraneParams, Trajectories, TripTiming
 from .document import Document, FileError, read_document
+from .limits import (ACCEL_MAX_M_S2, AXIS_MAX, AXIS_MIN, DURATION_MAX_S, GRAVITY_RANGE,
+                     K_THETA_MAX_M_S, MASS_MAX_KG, POSITION_MAX_M, ROPE_MAX_M, SPEED_MAX_M_S,
+                     TS_RANGE_S, UINT32_MAX, VOLTAGE_MAX_V)
 
 __all__ = ["CRANE_FORMAT", "AxisLimits", "Source", "CraneFile", "load_crane", "crane_from_document"]
 
@@ -241,8 +244,9 @@ def load_crane(path: str | Path) -> CraneFile:
 
 
 def _axis_params(doc: Document) -> AxisParams:
-    values = {k: doc.number(k, required=True, min=0.0, min_exclusive=not k.startswith("alpha"))
-              for k in AXIS_KEYS}
+    # alpha (Coulomb friction) may be 0; the others are > 0 and, like it, within AXIS_MAX.
+    values = {k: doc.number(k, required=True, min=0.0 if k.startswith("alpha") else AXIS_MIN,
+                            max=AXIS_MAX) for k in AXIS_KEYS}
     doc.done()
     return AxisParams(**values)
 
@@ -285,10 +289,11 @@ def crane_from_document(doc: Document, default_name: str = "crane") -> CraneFile
     name = doc.string("name", default_name)
 
     c = doc.table("crane", required=True)
-    mass = c.number("mass_kg", required=True, min=0.0, min_exclusive=True)
-    gravity = c.number("gravity_m_s2", 9.81, min=0.0, min_exclusive=True)
-    u_max = c.number("voltage_limit_v", required=True, min=0.0, min_exclusive=True)
-    counts = c.integer("encoder_counts_per_rev", required=True, min=1)
+    mass = c.number("mass_kg", required=True, min=0.0, min_exclusive=True, max=MASS_MAX_KG)
+    gravity = c.number("gravity_m_s2", 9.81, min=GRAVITY_RANGE[0], max=GRAVITY_RANGE[1])
+    u_max = c.number("voltage_limit_v", required=True, min=0.0, min_exclusive=True,
+                     max=VOLTAGE_MAX_V)
+    counts = c.integer("encoder_counts_per_rev", required=True, min=1, max=UINT32_MAX)
     travel = _axis_params(c.table("travel", required=True))
     hoist = _axis_params(c.table("hoist", required=True))
     c.done()
@@ -296,12 +301,12 @@ def crane_from_document(doc: Document, default_name: str = "crane") -> CraneFile
                          encoder_counts=counts)
 
     lim = doc.table("limits")
-    x_min = lim.number("x_min_m", 0.0, min=0.0)
-    x_max = lim.number("x_max_m", 0.6)
+    x_min = lim.number("x_min_m", 0.0, min=0.0, max=POSITION_MAX_M)
+    x_max = lim.number("x_max_m", 0.6, max=POSITION_MAX_M)
     if not x_max > x_min:
         raise lim.error("x_max_m", f"must be > x_min_m = {x_min:g}, got {x_max:g}")
-    rope_min = lim.number("rope_min_m", 0.02, min=0.0, min_exclusive=True)
-    rope_max = lim.number("rope_max_m", 0.60)
+    rope_min = lim.number("rope_min_m", 0.02, min=0.0, min_exclusive=True, max=ROPE_MAX_M)
+    rope_max = lim.number("rope_max_m", 0.60, max=ROPE_MAX_M)
     if not rope_max > rope_min:
         raise lim.error("rope_max_m", f"must be > rope_min_m = {rope_min:g}, got {rope_max:g}")
     swing_limit = lim.number("swing_limit_rad", 0.35, min=0.0, max=math.pi / 2,
@@ -309,12 +314,12 @@ def crane_from_document(doc: Document, default_name: str = "crane") -> CraneFile
     lim.done()
 
     d = doc.table("design")
-    ts = d.number("ts_s", 0.01, min=0.0, min_exclusive=True)
-    t_final = d.number("t_final_s", 9.0, min=0.0, min_exclusive=True)
-    t_corr = d.number("t_correction_s", 5.0, min=0.0, min_exclusive=True)
+    ts = d.number("ts_s", 0.01, min=TS_RANGE_S[0], max=TS_RANGE_S[1])
+    t_final = d.number("t_final_s", 9.0, min=0.0, min_exclusive=True, max=DURATION_MAX_S)
+    t_corr = d.number("t_correction_s", 5.0, min=0.0, min_exclusive=True, max=DURATION_MAX_S)
     _samples(d, "t_final_s", t_final, ts, even=False)
     _samples(d, "t_correction_s", t_corr, ts, even=True)
-    k_theta = d.number("k_theta_m_s", 0.2, min=0.0)
+    k_theta = d.number("k_theta_m_s", 0.2, min=0.0, max=K_THETA_MAX_M_S)
     passivity = d.boolean("enforce_passivity", True)
     axes, sigmas = [], []
     defaults = {"travel": (0.05, 0.50), "hoist": (0.25, 0.05)}
@@ -322,15 +327,17 @@ def crane_from_document(doc: Document, default_name: str = "crane") -> CraneFile
                                        ("hoist", hoist, (rope_min, rope_max))):
         a = d.table(axis_name, required=True)
         poles = _poles(a)
-        accel = a.number("accel_max_m_s2", required=True, min=0.0, min_exclusive=True)
-        speed = a.number("speed_max_m_s", required=True, min=0.0, min_exclusive=True)
+        accel = a.number("accel_max_m_s2", required=True, min=0.0, min_exclusive=True,
+                         max=ACCEL_MAX_M_S2)
+        speed = a.number("speed_max_m_s", required=True, min=0.0, min_exclusive=True,
+                         max=SPEED_MAX_M_S)
         # The reference move: Table III's by default when it fits, else the workspace's ends.
         d_start, d_final = defaults[axis_name]
         if not (lo <= d_start <= hi and lo <= d_final <= hi):
             d_start, d_final = (lo, hi) if axis_name == "travel" else (hi, lo)
         start = a.number("start_m", d_start, min=lo, max=hi)
         final = a.number("final_m", d_final, min=lo, max=hi)
-        sigma = a.optional_number("sigma_fd", min=0.0, min_exclusive=True)
+        sigma = a.optional_number("sigma_fd", min=0.0, min_exclusive=True, max=AXIS_MAX)
         a.done()
         axes.append((poles, AxisLimits(accel, speed, start, final)))
         sigmas.append(sigma)

@@ -8,19 +8,13 @@ with the nearest known one (``did you mean 'mass_kg'?``).
 from __future__ import annotations
 
 import difflib
-import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
-from ..errors import ConfigError
+from .limits import FileError, parse_document
 
 __all__ = ["Document", "FileError", "read_document"]
-
-
-class FileError(ConfigError):
-    """A user file that cannot be read, or a field of it that breaks a rule."""
 
 
 def read_document(path: str | Path) -> "Document":
@@ -34,23 +28,12 @@ def read_document(path: str | Path) -> "Document":
     Raises
     ------
     FileError
-        The file is missing or unreadable, or not valid TOML/JSON (with the parser's line).
+        The file is missing or unreadable, not a regular file, larger than
+        :data:`~crane_servo.files.limits.MAX_DOCUMENT_BYTES`, not UTF-8, not valid TOML/JSON
+        (with the parser's line), nested too deep or holding a number that is not finite.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise FileError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise FileError(f"{path}: not a UTF-8 text file") from None
-    try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise FileError(f"{path}: not valid {'JSON' if path.suffix.lower() == '.json' else 'TOML'}:"
-                        f" {exc}") from None
-    if not isinstance(data, dict):
-        raise FileError(f"{path}: the top level must be a table")
-    return Document(data, str(path), "")
+    return Document(parse_document(path), str(path), "")
 
 
 class Document:
@@ -114,10 +97,10 @@ class Document:
         """A finite number, optionally within bounds (inclusive unless told otherwise)."""
         value = self._get(key, default, required or default is None)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(key, f"must be a number, got {value!r}")
+            raise self.error(key, f"must be a number, got {value!r:.80}")
         value = float(value)
         if not math.isfinite(value):
-            raise self.error(key, f"must be finite, got {value!r}")
+            raise self.error(key, f"must be finite, got {value!r:.80}")
         if min is not None and (value <= min if min_exclusive else value < min):
             raise self.error(key, f"must be {'>' if min_exclusive else '>='} {min:g}, "
                                   f"got {value:g}")
@@ -131,7 +114,7 @@ class Document:
         """An integer, optionally within inclusive bounds."""
         value = self._get(key, default, required or default is None)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(key, f"must be an integer, got {value!r}")
+            raise self.error(key, f"must be an integer, got {value!r:.80}")
         if (min is not None and value < min) or (max is not None and value > max):
             raise self.error(key, f"must be in [{min if min is not None else '-inf'}, "
                                   f"{max if max is not None else 'inf'}], got {value}")
@@ -141,7 +124,7 @@ class Document:
         """A boolean (``true``/``false``)."""
         value = self._get(key, default, required or default is None)
         if not isinstance(value, bool):
-            raise self.error(key, f"must be true or false, got {value!r}")
+            raise self.error(key, f"must be true or false, got {value!r:.80}")
         return value
 
     def string(self, key: str, default: str | None = None, *, required: bool = False,
@@ -149,7 +132,7 @@ class Document:
         """A string, optionally one of ``choices``."""
         value = self._get(key, default, required or default is None)
         if not isinstance(value, str):
-            raise self.error(key, f"must be a string, got {value!r}")
+            raise self.error(key, f"must be a string, got {value!r:.80}")
         if choices is not None:
             options = list(choices)
             if value not in options:
@@ -164,24 +147,28 @@ class Document:
             raise self.error("format", f"must be {expected!r}, got {fmt!r}")
 
     def numbers(self, key: str, default: Iterable[float] | None = None, *,
-                required: bool = False, length: int | None = None) -> tuple[float, ...]:
-        """A list of finite numbers, optionally of a given length."""
+                required: bool = False, length: int | None = None,
+                max_abs: float | None = None) -> tuple[float, ...]:
+        """A list of finite numbers, optionally of a given length and within +-``max_abs``."""
         value = self._get(key, None if default is None else list(default),
                           required or default is None)
         if not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float))
                                               for v in value):
-            raise self.error(key, f"must be a list of numbers, got {value!r}")
+            raise self.error(key, f"must be a list of numbers, got {value!r:.80}")
         if length is not None and len(value) != length:
             raise self.error(key, f"must have {length} numbers, got {len(value)}")
-        if not all(math.isfinite(v) for v in value):
-            raise self.error(key, f"must be finite, got {value!r}")
-        return tuple(float(v) for v in value)
+        out = tuple(float(v) for v in value)  # TOML and JSON integers fit (64 bits)
+        if not all(math.isfinite(v) for v in out):
+            raise self.error(key, f"must be finite, got {value!r:.80}")
+        if max_abs is not None and not all(abs(v) <= max_abs for v in out):
+            raise self.error(key, f"must be within +-{max_abs:g}, got {value!r:.80}")
+        return out
 
     def table(self, key: str, *, required: bool = False) -> "Document":
         """A sub-table (an empty one when absent and not required)."""
         value = self._get(key, {}, required)
         if not isinstance(value, dict):
-            raise self.error(key, f"must be a table, got {value!r}")
+            raise self.error(key, f"must be a table, got {value!r:.80}")
         return Document(value, self.file, self.field(key))
 
     def tables(self, key: str, *, required: bool = False) -> Iterator["Document"]:

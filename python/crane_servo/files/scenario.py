@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import math
 import re
 from dataclasses import dataclass, field
@@ -27,6 +28,9 @@ from ..model.trips import Trip
 from ..sim.options import PlantOptions
 from .crane import CraneFile
 from .document import Document, FileError, read_document
+from .limits import (DURATION_MAX_S, FACTOR_RANGE, INT64_MAX, K_THETA_MAX_M_S, MASS_MAX_KG,
+                     MAX_TABLE_BYTES, NOISE_MAX_COUNTS, OMEGA_MAX_DEG_S, POSITION_MAX_M,
+                     ROPE_MAX_M, SPEED_MAX_M_S, STATIC_FACTOR_MAX, VOLTAGE_MAX_V, read_text)
 
 __all__ = ["SCENARIO_FORMAT", "InitialState", "RunSpec", "ServoMove", "ExcitationLimits",
            "ExcitationMove", "PlantSpec", "RecordSpec", "ScenarioFile", "load_scenario",
@@ -349,12 +353,11 @@ def read_voltages(path: str | Path, where: str = "") -> np.ndarray:
     """
     prefix = f"{where}: " if where else ""
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
-    except OSError as exc:
-        raise FileError(f"{prefix}{path}: cannot read: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise FileError(f"{prefix}{path}: not a UTF-8 text file") from None
+        rows = list(csv.reader(io.StringIO(read_text(path, MAX_TABLE_BYTES), newline="")))
+    except FileError as exc:
+        raise FileError(f"{prefix}{exc}") from None
+    except csv.Error as exc:
+        raise FileError(f"{prefix}{path}: not a CSV file ({exc})") from None
     if not rows or tuple(c.strip() for c in rows[0]) != VOLTAGE_COLUMNS:
         raise FileError(f"{prefix}{path}: line 1: the header must be "
                         f"{','.join(VOLTAGE_COLUMNS)}, got {','.join(rows[0]) if rows else ''}")
@@ -364,9 +367,9 @@ def read_voltages(path: str | Path, where: str = "") -> np.ndarray:
             values = [float(v) for v in row]
         except ValueError:
             values = []
-        if len(values) != 2 or not all(math.isfinite(v) for v in values):
-            raise FileError(f"{prefix}{path}: line {i + 2}: must be two finite numbers, got "
-                            f"{','.join(row)!r}")
+        if len(values) != 2 or not all(abs(v) <= VOLTAGE_MAX_V for v in values):
+            raise FileError(f"{prefix}{path}: line {i + 2}: must be two finite numbers within "
+                            f"+-{VOLTAGE_MAX_V:g} V, got {','.join(row)!r:.80}")
         out[i] = values
     if not len(out):
         raise FileError(f"{prefix}{path}: no voltage rows")
@@ -374,13 +377,16 @@ def read_voltages(path: str | Path, where: str = "") -> np.ndarray:
 
 
 def _initial(doc: Document) -> InitialState:
-    x = doc.number("x_m", required=True)
-    rope = doc.number("l_m", required=True, min=0.0, min_exclusive=True)
-    out = InitialState(x=x, l=rope, v_x=doc.number("v_x_m_s", 0.0),
-                       v_l=doc.number("v_l_m_s", 0.0),
+    x = doc.number("x_m", required=True, min=-POSITION_MAX_M, max=POSITION_MAX_M)
+    rope = doc.number("l_m", required=True, min=0.0, min_exclusive=True, max=ROPE_MAX_M)
+    out = InitialState(x=x, l=rope,
+                       v_x=doc.number("v_x_m_s", 0.0, min=-SPEED_MAX_M_S, max=SPEED_MAX_M_S),
+                       v_l=doc.number("v_l_m_s", 0.0, min=-SPEED_MAX_M_S, max=SPEED_MAX_M_S),
                        theta=math.radians(doc.number("theta_deg", 0.0, min=-90.0, max=90.0,
                                                      min_exclusive=True, max_exclusive=True)),
-                       omega=math.radians(doc.number("omega_deg_s", 0.0)))
+                       omega=math.radians(doc.number("omega_deg_s", 0.0,
+                                                     min=-OMEGA_MAX_DEG_S,
+                                                     max=OMEGA_MAX_DEG_S)))
     doc.done()
     return out
 
@@ -397,7 +403,7 @@ def _runs(doc: Document) -> tuple[RunSpec, ...]:
                                   f"got {name!r}")
         if any(x.name == name for x in runs):
             raise r.error("name", f"{name!r} is the name of an earlier run")
-        k_theta = r.optional_number("k_theta_m_s", min=0.0)
+        k_theta = r.optional_number("k_theta_m_s", min=0.0, max=K_THETA_MAX_M_S)
         r.done()
         runs.append(RunSpec(name, k_theta))
     return tuple(runs)
@@ -407,16 +413,18 @@ def _limits(doc: Document) -> ExcitationLimits:
     def opt(key: str, **kw: Any) -> float | None:
         return doc.optional_number(key, **kw)
 
-    x_min, x_max = opt("x_min_m"), opt("x_max_m")
-    l_min, l_max = opt("l_min_m", min=0.0, min_exclusive=True), opt("l_max_m")
+    x_min = opt("x_min_m", min=-POSITION_MAX_M, max=POSITION_MAX_M)
+    x_max = opt("x_max_m", min=-POSITION_MAX_M, max=POSITION_MAX_M)
+    l_min = opt("l_min_m", min=0.0, min_exclusive=True, max=ROPE_MAX_M)
+    l_max = opt("l_max_m", min=0.0, min_exclusive=True, max=ROPE_MAX_M)
     for lo, hi, key in ((x_min, x_max, "x_max_m"), (l_min, l_max, "l_max_m")):
         if lo is not None and hi is not None and not hi > lo:
             raise doc.error(key, f"must be > {key.replace('max', 'min')} = {lo:g}, got {hi:g}")
     swing = opt("swing_max_deg", min=0.0, max=90.0, min_exclusive=True)
     out = ExcitationLimits(
         x_min=x_min, x_max=x_max, l_min=l_min, l_max=l_max,
-        speed_x_max=opt("speed_x_max_m_s", min=0.0, min_exclusive=True),
-        speed_l_max=opt("speed_l_max_m_s", min=0.0, min_exclusive=True),
+        speed_x_max=opt("speed_x_max_m_s", min=0.0, min_exclusive=True, max=SPEED_MAX_M_S),
+        speed_l_max=opt("speed_l_max_m_s", min=0.0, min_exclusive=True, max=SPEED_MAX_M_S),
         swing_max=None if swing is None else math.radians(swing))
     doc.done()
     return out
@@ -424,10 +432,12 @@ def _limits(doc: Document) -> ExcitationLimits:
 
 def _move(doc: Document, base: Path) -> Move:
     kind = doc.string("kind", "servo", choices=("servo", "excitation"))
-    dwell = doc.number("dwell_s", 0.0, min=0.0)
+    dwell = doc.number("dwell_s", 0.0, min=0.0, max=DURATION_MAX_S)
     if kind == "servo":
-        out: Move = ServoMove(x=doc.number("x_m", required=True),
-                              l=doc.number("l_m", required=True, min=0.0, min_exclusive=True),
+        out: Move = ServoMove(x=doc.number("x_m", required=True, min=-POSITION_MAX_M,
+                                           max=POSITION_MAX_M),
+                              l=doc.number("l_m", required=True, min=0.0, min_exclusive=True,
+                                           max=ROPE_MAX_M),
                               zone=_ZONES[doc.string("hoist_zone", "accelerating",
                                                      choices=tuple(_ZONES))],
                               dwell=dwell)
@@ -442,8 +452,8 @@ def _move(doc: Document, base: Path) -> Move:
                                 "give file = \"....csv\" or the inline arrays u_x_v and u_l_v")
     file = None
     if inline:
-        ux = doc.numbers("u_x_v", required=True)
-        ul = doc.numbers("u_l_v", required=True)
+        ux = doc.numbers("u_x_v", required=True, max_abs=VOLTAGE_MAX_V)
+        ul = doc.numbers("u_l_v", required=True, max_abs=VOLTAGE_MAX_V)
         if len(ux) != len(ul) or not ux:
             raise doc.error("u_l_v", f"must have as many values as u_x_v ({len(ux)} > 0), "
                                      f"got {len(ul)}")
@@ -460,31 +470,31 @@ def _move(doc: Document, base: Path) -> Move:
 
 def _factors(doc: Document) -> dict[str, float]:
     doc.known(*FACTOR_KEYS)
-    out = {k[:-len("_factor")]: doc.number(k, 1.0, min=0.0, min_exclusive=True)
+    out = {k[:-len("_factor")]: doc.number(k, 1.0, min=FACTOR_RANGE[0], max=FACTOR_RANGE[1])
            for k in FACTOR_KEYS if doc.has(k)}
     doc.done()
     return out
 
 
 def _plant(doc: Document) -> PlantSpec:
-    mass = doc.optional_number("mass_kg", min=0.0, min_exclusive=True)
+    mass = doc.optional_number("mass_kg", min=0.0, min_exclusive=True, max=MASS_MAX_KG)
     travel, hoist = _factors(doc.table("travel")), _factors(doc.table("hoist"))
     integrator = doc.string("integrator", "rk4", choices=("rk4", "solve_ivp"))
     fr = doc.table("friction")
     friction = fr.boolean("enabled", True)
     model = fr.string("model", "stick_slip", choices=("stick_slip", "tanh"))
-    static = fr.number("static_factor", 1.0, min=1.0)
+    static = fr.number("static_factor", 1.0, min=1.0, max=STATIC_FACTOR_MAX)
     fr.done()
     se = doc.table("sensors")
-    noise = se.numbers("noise_counts", (0.0, 0.0, 0.0), length=3)
+    noise = se.numbers("noise_counts", (0.0, 0.0, 0.0), length=3, max_abs=NOISE_MAX_COUNTS)
     if min(noise) < 0:
         raise se.error("noise_counts", f"must be >= 0, got {list(noise)}")
     se.known("seed")
-    seed = se.integer("seed", required=True, min=0) if se.has("seed") else None
+    seed = se.integer("seed", required=True, min=0, max=INT64_MAX) if se.has("seed") else None
     quant = se.string("quantization", "round", choices=("round", "floor"))
     se.done()
     ac = doc.table("actuators")
-    pwm = ac.number("pwm_step_v", 0.0, min=0.0)
+    pwm = ac.number("pwm_step_v", 0.0, min=0.0, max=VOLTAGE_MAX_V)
     delay_in = ac.integer("input_delay_samples", 0, min=0, max=1000)
     delay_out = ac.integer("measurement_delay_samples", 0, min=0, max=1000)
     ac.done()

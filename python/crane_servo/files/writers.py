@@ -7,6 +7,7 @@ writes always loads; the file appears whole or not at all (written beside, then 
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -17,10 +18,69 @@ import tomli_w
 
 from .crane import CraneFile, crane_from_document
 from .document import Document, FileError
+from .limits import file_kind
 from .scenario import (VOLTAGE_COLUMNS, ExcitationMove, ScenarioFile, ServoMove,
                        correction_name, scenario_from_document, zone_name)
 
-__all__ = ["write_crane", "write_scenario", "scenario_to_dict", "dumps"]
+__all__ = ["write_crane", "write_scenario", "scenario_to_dict", "dumps", "check_output",
+           "summary_text"]
+
+
+def check_output(path: str | Path, folder: bool | None = None) -> Path:
+    """Refuse an output name before anything is run or written: every command's ``--out``
+    (and ``--report``, ``--plot``) goes through here.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The output.
+    folder : bool, optional
+        True: a folder is written there (an existing file is refused); False: a file (an
+        existing folder is refused); None: either (only what is neither is refused).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    FileError
+        An empty name, or ``path`` names a device, a FIFO, a socket (a device node would be
+        replaced, or written into, not written), or the other kind of what is asked for.
+    """
+    if not str(path).strip():
+        raise FileError("the output name is empty: give a file or folder name")
+    path = Path(path)
+    kind = file_kind(path)
+    if kind is not None:
+        raise FileError(f"{path}: is {kind}, not a folder or a new path: refused as an output")
+    if folder is True and path.exists() and not path.is_dir():
+        raise FileError(f"{path}: exists and is not a folder")
+    if folder is False and path.is_dir():
+        raise FileError(f"{path}: is a folder; give a file name")
+    return path
+
+
+def summary_text(data: Any) -> str:
+    """``data`` as strict JSON (RFC 8259: no ``NaN`` or ``Infinity`` tokens), indented.
+
+    A float that is not finite is written as ``null``: NaN is a value that is missing (a HIL
+    trace's internal signals), an infinity a value beyond the double range that the run's
+    faults report.
+    """
+    def finite(item: Any) -> Any:
+        if isinstance(item, (np.floating, np.integer, np.bool_)):
+            item = item.item()  # numpy scalars as the Python numbers JSON knows
+        if isinstance(item, float):
+            return item if math.isfinite(item) else None
+        if isinstance(item, dict):
+            return {k: finite(v) for k, v in item.items()}
+        if isinstance(item, (list, tuple)):
+            return [finite(v) for v in item]
+        return item
+
+    return json.dumps(finite(data), indent=2, allow_nan=False) + "\n"
 
 
 def dumps(data: dict[str, Any], path: str | Path) -> str:

@@ -128,10 +128,12 @@ def log_data(trace: Trace, name: str, load_mass: float | None = None,
         load_mass = float(np.median(trace["load_mass"]))
     y = np.column_stack([trace["y_x"], trace["y_l"], trace["y_theta"]])
     u = np.column_stack([trace["u_x"], trace["u_l"]])
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u)) and math.isfinite(load_mass)
+            and load_mass > 0):  # checked before the clip: an inf is not the limit
+        raise IdentificationError(f"{name}: the measurements, voltages or load mass are not "
+                                  f"all finite (and the mass > 0)")
     if u_max is not None:
         u = np.clip(u, -u_max, u_max)
-    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(u))):
-        raise IdentificationError(f"{name}: the measurements or voltages are not all finite")
     if axis is None:
         spans = np.ptp(y[:, :2], axis=0)
         axis = "travel" if spans[0] >= spans[1] else "hoist"
@@ -154,8 +156,17 @@ def read_logs(path: str, crane: CraneParams, load_mass: float | None = None) -> 
     load_mass : float, optional
         The load during the log [kg]; default the log's ``load_mass`` column, else the
         crane's mass.
+
+    Raises
+    ------
+    LogError
+        A value no crane could have logged (:func:`~.log_check.check_log`), naming the
+        file, the column and the row.
     """
+    from .log_check import check_log
+
     trace = Trace.load(path)
+    check_log(trace, str(path), crane)  # column by column, before anything is fitted
     if load_mass is None and "load_mass" not in trace.index:
         load_mass = crane.mass
     if "trip" not in trace.index or len(np.unique(trace["trip"])) < 2:

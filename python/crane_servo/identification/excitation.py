@@ -29,9 +29,7 @@ nominal one (a P loop on ``J q'' + B q' = K u`` is stable for any positive gain)
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, Mapping
@@ -375,16 +373,14 @@ def load_excitation(path: str | Path, crane: CraneParams) -> Excitation:
     ConfigError
         If the file cannot be read, is not an experiment file, or a session is malformed.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-        doc = json.loads(text) if str(path).endswith(".json") else tomllib.loads(text)
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise ConfigError(f"{path}: cannot read the experiment file: {exc}") from None
+    from ..files.limits import parse_document
+
+    doc = parse_document(path)  # size, UTF-8, nesting, finite numbers (files/limits.py)
     if doc.get("format") != EXCITATION_FORMAT:
         raise ConfigError(f"{path}: format must be {EXCITATION_FORMAT!r}, got "
                           f"{doc.get('format')!r}")
     body = {k: v for k, v in doc.items() if k not in ("format", "crane_file")}
     try:
         return Excitation.from_dict(body, crane)
-    except (ConfigError, TypeError) as exc:
+    except (ConfigError, TypeError, ValueError) as exc:
         raise ConfigError(f"{path}: {exc}") from None

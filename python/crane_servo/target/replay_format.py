@@ -7,6 +7,7 @@ trailer (sample count, first fault, step timing, calibration, board). Little-end
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,8 @@ from ..errors import CraneServoError
 from ..model.trips import Trip
 
 __all__ = ["HEADER_DTYPE", "MAGIC_IN", "MAGIC_TRAILER", "MAX_MOVES", "MOVE_DTYPE", "NO_FAULT",
-           "RECORD_DTYPE", "SAMPLE_DTYPE", "TRAILER_DTYPE", "read_output", "read_replay",
+           "PartialBlockWarning", "RECORD_DTYPE", "SAMPLE_DTYPE", "TRAILER_DTYPE", "read_output",
+           "read_replay",
            "write_replay"]
 
 MAGIC_IN = 0x49525343       # "CSRI"
@@ -80,17 +82,52 @@ def write_replay(path: str | Path, y: np.ndarray, trips: Sequence[Trip], x0: flo
     return path
 
 
+class PartialBlockWarning(UserWarning):
+    """A replay file ends inside a block (a sample or a record): the complete ones are kept."""
+
+
+def _complete(path: str | Path, body: bytes, dtype: np.dtype, what: str,
+              expected: int | None = None) -> np.ndarray:
+    """The complete blocks of ``body``; a partial last one is dropped with a warning that
+    says so (never silently), as is a count short of ``expected``."""
+    n, rest = divmod(len(body), dtype.itemsize)
+    if expected is not None and n >= expected:
+        n, rest = expected, 0
+    of = f" of {expected}" if expected is not None else ""
+    if rest:
+        warnings.warn(PartialBlockWarning(
+            f"{path}: the last {what} is partial ({rest} of {dtype.itemsize} bytes): kept the "
+            f"{n} complete {what}s{of}"), stacklevel=3)
+    elif expected is not None and n < expected:
+        warnings.warn(PartialBlockWarning(f"{path}: the file ends after {n} complete "
+                                          f"{what}s{of}"), stacklevel=3)
+    return np.frombuffer(body, dtype, count=n)
+
+
 def read_replay(path: str | Path) -> tuple[np.ndarray, list[Trip], float, float]:
-    """Read a replay input file back: ``(y, trips, x0, l0)`` (y as float64)."""
+    """Read a replay input file back: ``(y, trips, x0, l0)`` (y as float64).
+
+    A file cut short keeps every complete sample; a :class:`PartialBlockWarning` says how
+    many of the header's count there are.
+
+    Raises
+    ------
+    CraneServoError
+        Not a replay input file, or cut short before its moves end.
+    """
     data = Path(path).read_bytes()
+    if len(data) < HEADER_DTYPE.itemsize:
+        raise CraneServoError(f"{path}: not a replay input file ({len(data)} bytes)")
     header = np.frombuffer(data[:HEADER_DTYPE.itemsize], HEADER_DTYPE)[0]
     if int(header["magic"]) != MAGIC_IN or int(header["version"]) != VERSION:
         raise CraneServoError(f"{path}: not a replay input file (magic/version)")
     n_moves, n = int(header["n_moves"]), int(header["n_samples"])
     off = HEADER_DTYPE.itemsize
+    if n_moves > MAX_MOVES or len(data) < off + n_moves * MOVE_DTYPE.itemsize:
+        raise CraneServoError(f"{path}: {n_moves} moves: more than {MAX_MOVES}, or cut short")
     moves = np.frombuffer(data, MOVE_DTYPE, count=n_moves, offset=off)
     off += n_moves * MOVE_DTYPE.itemsize
-    samples = np.frombuffer(data, SAMPLE_DTYPE, count=n, offset=off)
+    samples = _complete(path, data[off:], SAMPLE_DTYPE, "sample", expected=n)
     trips = [Trip(i + 1, float(m["x_target"]), float(m["l_target"]),
                   HoistZone(int(m["hoist_zone"])))
              for i, m in enumerate(moves)]
@@ -111,8 +148,7 @@ def read_output(path: str | Path) -> tuple[np.ndarray, dict[str, Any]]:
     trailer = np.frombuffer(data[-TRAILER_DTYPE.itemsize:], TRAILER_DTYPE)[0]
     if int(trailer["magic"]) != MAGIC_TRAILER:
         raise CraneServoError(f"{path}: no trailer (bad magic)")
-    body = data[:-TRAILER_DTYPE.itemsize]
-    records = np.frombuffer(body, RECORD_DTYPE, count=len(body) // RECORD_DTYPE.itemsize)
+    records = _complete(path, data[:-TRAILER_DTYPE.itemsize], RECORD_DTYPE, "record")
     info = {name: (trailer[name].decode() if name == "board" else int(trailer[name]))
             for name in TRAILER_DTYPE.names or ()}
     if len(records) != info["n_samples"]:

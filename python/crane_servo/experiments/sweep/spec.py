@@ -38,15 +38,13 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ...errors import ConfigError
+from ...files.limits import (FACTOR_RANGE, INT64_MAX, MASS_MAX_KG, NOISE_MAX_COUNTS,
+                             OMEGA_MAX_DEG_S, POSITION_MAX_M, ROPE_MAX_M, SPEED_MAX_M_S,
+                             STATIC_FACTOR_MAX, TS_RANGE_S, VOLTAGE_MAX_V, parse_document)
 from ...sim.options import PlantOptions
 
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
-
-__all__ = ["Distribution", "SweepSpec", "PARAMETERS", "DISTRIBUTIONS", "PLANS", "load_spec",
-           "parse_spec"]
+__all__ = ["Distribution", "SweepSpec", "PARAMETERS", "RANGES", "DISTRIBUTIONS", "PLANS",
+           "load_spec", "parse_spec"]
 
 #: The parameters a sweep may vary, with what each means (a ``*_scale`` is a factor on the
 #: plant's Table I value; the controller keeps the nominal model).
@@ -67,6 +65,28 @@ PARAMETERS: dict[str, str] = {
                     "the design's)",
     "swing_control": "swing control on (true: the design's k_theta) or off (k_theta = 0)",
 }
+#: The plausible range of each numeric parameter: ``(low, high, low_open)``, from
+#: ``files/limits.py`` (docs/reference/file_formats.md, "Limits"). Every value a distribution
+#: can give must lie inside (a normal's or lognormal's tails: all but 1e-12 of its mass).
+RANGES: dict[str, tuple[float, float, bool]] = {
+    "mass_kg": (0.0, MASS_MAX_KG, True),
+    **{f"{axis}_{what}_scale": (FACTOR_RANGE[0], FACTOR_RANGE[1], False)
+       for axis in ("travel", "hoist") for what in ("friction", "inertia", "damping")},
+    "static_factor": (1.0, STATIC_FACTOR_MAX, False),
+    "noise_counts": (0.0, NOISE_MAX_COUNTS, False),
+    "theta0_deg": (-90.0, 90.0, True),
+    "omega0_deg_s": (-OMEGA_MAX_DEG_S, OMEGA_MAX_DEG_S, False),
+    "rope_final_m": (0.0, ROPE_MAX_M, True),
+    "rope_start_m": (0.0, ROPE_MAX_M, True),
+}
+#: The largest number of scenarios: the sampling plan is a table in memory (10^8 rows of 14
+#: parameters are 11 GB).
+MAX_SAMPLES = 10 ** 8
+#: A truncation window must hold at least this much of its distribution's probability (a
+#: window far in a tail has none to the double's precision: every sample would be +-inf).
+MIN_WINDOW_PROBABILITY = 1e-9
+#: The widest lognormal: sigma (of the log) 10 spreads a factor e^10 = 22000 per sigma.
+MAX_LOG_SIGMA = 10.0
 #: Distributions and their fields (required, optional).
 DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "uniform": (("low", "high"), ()),
@@ -183,7 +203,7 @@ def _distribution(where: str, name: str, table: Any) -> Distribution:
     if not isinstance(table, dict):
         raise ConfigError(f"{where}: must be a table with 'dist'")
     kind = table.get("dist")
-    if kind not in DISTRIBUTIONS:
+    if not isinstance(kind, str) or kind not in DISTRIBUTIONS:
         raise ConfigError(f"{where}.dist: must be one of {', '.join(DISTRIBUTIONS)}, "
                           f"got {kind!r:.60}")
     required, optional = DISTRIBUTIONS[kind]
@@ -202,10 +222,14 @@ def _distribution(where: str, name: str, table: Any) -> Distribution:
                 kind_text = "true/false" if boolean else "numbers"
                 raise ConfigError(f"{where}.values: must be {kind_text}, got {v!r:.60}")
         args["values"] = list(values)
+        if not boolean:
+            for v in values:
+                _inside(f"{where}.values", name, v)
         if "weights" in table:
             w = table["weights"]
             if not isinstance(w, list) or len(w) != len(values) or \
-                    any(_number(f"{where}.weights", x) < 0 for x in w) or sum(w) <= 0:
+                    any(_number(f"{where}.weights", x) < 0 for x in w) or \
+                    not 0 < sum(w) < math.inf:
                 raise ConfigError(f"{where}.weights: must be {len(values)} numbers >= 0, "
                                   f"not all 0")
             args["weights"] = [float(x) for x in w]
@@ -217,6 +241,9 @@ def _distribution(where: str, name: str, table: Any) -> Distribution:
             args[key] = _number(f"{where}.{key}", table[key])
     if kind == "uniform" and not args["low"] < args["high"]:
         raise ConfigError(f"{where}: low must be < high, got {args['low']} and {args['high']}")
+    for key in ("low", "high"):
+        if key in args:
+            _inside(f"{where}.{key}", name, args[key])
     if kind in ("normal", "lognormal"):
         spread = "std" if kind == "normal" else "sigma"
         if args[spread] <= 0:
@@ -225,7 +252,65 @@ def _distribution(where: str, name: str, table: Any) -> Distribution:
             raise ConfigError(f"{where}.median: must be > 0, got {args['median']}")
         if "low" in args and "high" in args and not args["low"] < args["high"]:
             raise ConfigError(f"{where}: low must be < high")
+        _window(where, name, kind, args)
     return Distribution(kind, args)
+
+
+def _inside(where: str, name: str, value: float) -> None:
+    """Refuse a value outside the parameter's plausible range (:data:`RANGES`)."""
+    low, high, low_open = RANGES[name]
+    if not ((value > low if low_open else value >= low) and value <= high):
+        raise ConfigError(f"{where}: {PARAMETERS[name].split(' [')[0]} must be in "
+                          f"{'(' if low_open else '['}{low:g}, {high:g}], got {value!r:.60}")
+
+
+def _window(where: str, name: str, kind: str, args: Mapping[str, float]) -> None:
+    """Refuse a normal or lognormal whose truncation window holds (next to) none of its
+    probability, or whose tails reach beyond the parameter's plausible range."""
+    from scipy import stats
+
+    dist = (stats.norm(args["mean"], args["std"]) if kind == "normal"
+            else stats.lognorm(args["sigma"], scale=args["median"]))
+    lo = float(dist.cdf(args["low"])) if "low" in args else 0.0
+    hi = float(dist.cdf(args["high"])) if "high" in args else 1.0
+    if not hi - lo >= MIN_WINDOW_PROBABILITY:
+        raise ConfigError(f"{where}: the window [{args.get('low', '-inf')}, "
+                          f"{args.get('high', 'inf')}] holds {max(hi - lo, 0.0):.3g} of the "
+                          f"{kind}'s probability (at least {MIN_WINDOW_PROBABILITY:g} needed: "
+                          f"every sample would be at the window's edge or infinite)")
+    low, high, _ = RANGES[name]
+    centre = args["mean"] if kind == "normal" else args["median"]
+    spread, widest = ((args["std"], high - low) if kind == "normal"
+                      else (args["sigma"], MAX_LOG_SIGMA))
+    if not low <= centre <= high or spread > widest:
+        raise ConfigError(f"{where}: the {kind}'s {'mean' if kind == 'normal' else 'median'} "
+                          f"must be in [{low:g}, {high:g}] and its "
+                          f"{'std' if kind == 'normal' else 'sigma'} <= {widest:g}, got "
+                          f"{centre:g} and {spread:g}")
+    outside = max(float(dist.cdf(low)) - lo, 0.0) + max(hi - float(dist.cdf(high)), 0.0)
+    if outside > 1e-12 * (hi - lo):
+        side = "low" if float(dist.cdf(low)) > lo else "high"
+        raise ConfigError(f"{where}: {outside / (hi - lo):.3g} of the {kind}'s samples would "
+                          f"be outside the plausible range [{low:g}, {high:g}]; give {side} "
+                          f"inside it")
+
+
+def _plausible_options(source: str, options: PlantOptions) -> None:
+    """Refuse base plant options outside their plausible ranges (files/limits.py)."""
+    bounds = {"static_factor": STATIC_FACTOR_MAX, "pwm_step": VOLTAGE_MAX_V,
+              "v_eps": SPEED_MAX_M_S, "v_stick": SPEED_MAX_M_S,
+              "rk4_max_step": TS_RANGE_S[1], "rtol": 1.0, "atol": 1.0}
+    values = {k: getattr(options, k) for k in bounds}
+    values.update({f"noise_std[{i}]": v for i, v in enumerate(options.noise_std)})
+    bounds.update({f"noise_std[{i}]": NOISE_MAX_COUNTS for i in range(3)})
+    values.update({f"encoder_zero[{i}]": abs(v) for i, v in enumerate(options.encoder_zero)})
+    bounds.update({f"encoder_zero[{i}]": POSITION_MAX_M for i in range(3)})
+    for key, value in values.items():
+        if value is not None and value > bounds[key]:
+            raise ConfigError(f"{source}: base.plant_options.{key}: must be <= "
+                              f"{bounds[key]:g}, got {value!r:.60}")
+    if options.seed is not None and not 0 <= options.seed <= INT64_MAX:
+        raise ConfigError(f"{source}: base.plant_options.seed: must be in [0, 2^63 - 1]")
 
 
 def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
@@ -243,13 +328,16 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: sweep.name: must be a non-empty string")
     ints = {}
-    for key, default, low in (("samples", None, 1), ("seed", 0, 0), ("chunk", 250, 1)):
+    for key, default, low, high in (("samples", None, 1, MAX_SAMPLES),
+                                    ("seed", 0, 0, INT64_MAX), ("chunk", 250, 1, MAX_SAMPLES)):
         value = sweep.get(key, default)
         if value is None:
             raise ConfigError(f"{source}: sweep.{key}: missing")
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ConfigError(f"{source}: sweep.{key}: must be an integer >= {low}, "
                               f"got {value!r:.60}")
+        if value > high:
+            raise ConfigError(f"{source}: sweep.{key}: must be <= {high}, got {value}")
         ints[key] = value
     plan = sweep.get("plan", "sobol")
     if plan not in PLANS:
@@ -274,6 +362,7 @@ def parse_spec(data: Any, source: str = "<spec>") -> SweepSpec:
         raise ConfigError(f"{source}: base.plant_options: {exc}") from None
     except ConfigError as exc:
         raise ConfigError(f"{source}: base.plant_options: {exc}") from None
+    _plausible_options(source, built)
     if built.integrator != "rk4":
         raise ConfigError(f"{source}: base.plant_options.integrator: sweeps run the compiled "
                           f"RK4 plant; 'solve_ivp' is for single runs")
@@ -305,11 +394,6 @@ def load_spec(path: str | Path) -> SweepSpec:
     ConfigError
         If the file cannot be read or parsed, or is not a valid spec.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return parse_spec(data, str(path))
+    # A regular UTF-8 file within the size and nesting limits, every number finite
+    # (files/limits.py).
+    return parse_spec(parse_document(path), str(path))
