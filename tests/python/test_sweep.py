@@ -243,8 +243,9 @@ def test_a_sweep_that_fails_before_any_chunk_leaves_nothing(tmp_path, capsys) ->
                    "low = -1.0\nhigh = -0.5\n")
     assert main(["sweep", str(bad), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1] == "crane-servo: error: CraneParams.mass must be > 0, got " \
-        + err[-1].rsplit(" ", 1)[1]  # one line (after the progress line)
+    # refused with the spec, before any chunk (issue 24: plausible ranges, files/limits.py)
+    assert err[-1] == f"crane-servo: error: {bad}: parameters.mass_kg.low: load mass m of the " \
+        "plant must be in (0, 1e+06], got -1.0"
     assert sum("error" in line for line in err) == 1
     assert not (tmp_path / "o").exists()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 
@@ -10,6 +11,7 @@ __all__ = ["register"]
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..experiments.sweep.cluster import tls_security
     from ..experiments.sweep.report import write_report
     from ..experiments.sweep.runner import run_sweep
     from ..experiments.sweep.spec import load_spec
@@ -18,6 +20,13 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.worst < 0:
         raise ConfigError(f"--worst must be >= 0, got {args.worst}")
+    if not 0 < args.worker_wait < math.inf:  # every wait bounded
+        raise ConfigError(f"--worker-wait must be a number of seconds > 0, got "
+                          f"{args.worker_wait}")
+    security = tls_security(args.tls_ca_file, args.tls_cert, args.tls_key)
+    if security is not None and not (args.scheduler or "").startswith("tls://"):
+        raise ConfigError("--tls-ca-file, --tls-cert and --tls-key go with a --scheduler "
+                          "tls://HOST:PORT")
     spec = load_spec(args.spec)
     if args.samples is not None:
         spec = spec.with_samples(args.samples)
@@ -43,7 +52,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"sweep {spec.name}: {spec.samples} scenarios in chunks of {spec.chunk} on {where}")
     try:
         run = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                        progress=progress, max_chunks=args.max_chunks)
+                        progress=progress, max_chunks=args.max_chunks, security=security,
+                        worker_wait=args.worker_wait)
     except KeyboardInterrupt:
         print(f"\ninterrupted: the finished chunks are kept in {args.out}/parts; run the same "
               f"command again to resume", file=sys.stderr)
@@ -86,7 +96,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="local cluster worker processes (default: one per core; 0: run in "
                         "this process, no Dask)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="use a running Dask cluster, e.g. tcp://10.0.0.5:8786")
+                   help="use a running Dask cluster, e.g. tls://10.0.0.5:8786 (its TLS "
+                        "credentials: the --tls-* options or Dask's distributed.comm.tls "
+                        "configuration)")
+    p.add_argument("--tls-ca-file", default=None, metavar="PEM",
+                   help="the certificate authority of a --scheduler tls:// cluster")
+    p.add_argument("--tls-cert", default=None, metavar="PEM",
+                   help="this client's certificate for a --scheduler tls:// cluster")
+    p.add_argument("--tls-key", default=None, metavar="PEM",
+                   help="the key of --tls-cert (unless that file holds it)")
+    p.add_argument("--worker-wait", type=float, default=30.0, metavar="SECONDS",
+                   help="how long to wait for a Dask worker, at the start or after the last "
+                        "one left, before stopping (30)")
     p.add_argument("--samples", type=int, default=None,
                    help="override the spec's number of samples (a reduced run)")
     p.add_argument("--chunk", type=int, default=None, help="override scenarios per task")

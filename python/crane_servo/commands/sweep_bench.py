@@ -1,5 +1,6 @@
 """``crane-servo sweep-bench``: closed-loop throughput of the batch kernel, on Dask, and of the
-usual per-sample loops (solve_ivp, python-control)."""
+usual per-sample loops (solve_ivp, python-control); with ``--summary-rows``, the time and peak
+memory of a sweep's summary instead."""
 
 from __future__ import annotations
 
@@ -19,9 +20,21 @@ def _run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--{name.replace('_', '-')} must be >= 1")
     if args.workers < 0:
         raise ConfigError("--workers must be >= 0")
-    figures = run_bench(_gains(), scenarios=args.scenarios, chunk=args.chunk,
-                        workers=args.workers, user_samples=args.user_samples,
-                        memory_scenarios=args.memory_scenarios)
+    if args.summary_rows is not None:
+        try:
+            rows = [int(n) for n in args.summary_rows.split(",")]
+        except ValueError:
+            rows = []
+        if not rows or min(rows) < 1:
+            raise ConfigError(f"--summary-rows takes numbers >= 1 separated by commas, got "
+                              f"{args.summary_rows!r}")
+        from ..experiments.sweep.summary_bench import bench_summary
+
+        figures = bench_summary(rows)
+    else:
+        figures = run_bench(_gains(), scenarios=args.scenarios, chunk=args.chunk,
+                            workers=args.workers, user_samples=args.user_samples,
+                            memory_scenarios=args.memory_scenarios)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(figures, fh, indent=2)
@@ -43,5 +56,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="samples of the per-sample solve_ivp / python-control loops")
     p.add_argument("--memory-scenarios", type=int, default=1000,
                    help="batch size of the memory measurement (scaled to 1,000)")
+    p.add_argument("--summary-rows", default=None, metavar="N[,N...]",
+                   help="measure instead the time and peak memory of a sweep's summary of N "
+                        "synthetic scenarios (e.g. 100000,1000000)")
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
     p.set_defaults(func=_run)

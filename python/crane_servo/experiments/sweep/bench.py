@@ -159,7 +159,7 @@ def _throughput(out: dict, bounds: list[tuple[int, int]], steps: int, workers: i
     """
     from distributed import Client
 
-    from .runner import local_cluster
+    from .cluster import local_cluster
 
     rounds = [bounds[r::_ROUNDS] for r in range(min(_ROUNDS, len(bounds)))]
     wall = {0: 0.0, 1: 0.0}

@@ -16,8 +16,9 @@ __all__ = ["write_figures"]
 _LIMITS = {m: c.limit for c in PAPER_CRITERIA for m in c.metrics}
 
 
-def write_figures(cols: dict[str, list[Any]], summary: dict[str, Any], folder: Path) -> list[Path]:
-    """Write ``histograms.png``, ``pass_fail.png`` and ``sensitivity.png`` into ``folder``."""
+def write_figures(cols: Any, summary: dict[str, Any], folder: Path) -> list[Path]:
+    """Write ``histograms.png``, ``pass_fail.png`` and ``sensitivity.png`` into ``folder``;
+    ``cols[name]`` gives a column (numpy; a :class:`~.summary.ResultColumns`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -47,7 +48,7 @@ def write_figures(cols: dict[str, list[Any]], summary: dict[str, Any], folder: P
               for s in summary["sensitivity"]]
     # the scatter needs two continuous parameters: discrete ones (swing on/off) are skipped
     names = [s["parameter"] for s in summary["sensitivity"]
-             if len(set(cols[s["parameter"]])) > 8]
+             if np.unique(cols[s["parameter"]]).size > 8]
     fig, ax = plt.subplots(figsize=(6, 5))
     ok = np.array(cols["pass_all"], dtype=bool)
     if len(names) >= 2:

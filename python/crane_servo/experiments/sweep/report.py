@@ -10,14 +10,17 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ...errors import CraneServoError
+from ...files.writers import summary_text
 from ..paper import run_scenario
 from ..report import staged_folder
 from .figures import write_figures
-from .runner import METRICS, _gains, _samples, read_results
+from .runner import METRICS, _gains, _samples, write_results
 from .sampling import scenario_for
 from .spec import SweepSpec
-from .summary import summarize, summary_markdown
+from .summary import ResultColumns, summarize, summary_markdown
 
 __all__ = ["write_report"]
 
@@ -47,18 +50,20 @@ def write_report(spec: SweepSpec, out: str | Path, worst: int = 5,
     CraneServoError
         If a re-run of a worst scenario does not reproduce the batch's figures.
     """
-    import pyarrow.parquet as pq
-
-    table = read_results(out)
-    cols = table.to_pydict()
-    summary = summarize(cols, list(spec.parameters), worst)
-    if extra:
-        summary["run"] = extra
     gains = _gains()
     _, samples = _samples(spec.text)
     with staged_folder(out) as stage:
-        pq.write_table(table, stage / "results.parquet")
+        # the rows go from the parts to the file and the summary reads the file's columns:
+        # never every row in memory at once
+        write_results(out, stage / "results.parquet")
+        summary = summarize(stage / "results.parquet", list(spec.parameters), worst)
+        if extra:
+            summary["run"] = extra
+        cols = ResultColumns(stage / "results.parquet")
         write_figures(cols, summary, stage / "figures")
+        # the worst rows' figures in the sweep, a column at a time
+        rows = np.searchsorted(cols["index"], [w["index"] for w in summary["worst"]])
+        swept = {m: cols.arrow(m).column(0).take(rows).to_pylist() for m in METRICS}
         for rank, w in enumerate(summary["worst"], start=1):
             i = w["index"]
             scenario = scenario_for(spec, gains, i, {k: v[i] for k, v in samples.items()})
@@ -72,8 +77,7 @@ def write_report(spec: SweepSpec, out: str | Path, worst: int = 5,
                 continue
             run.trace.save(folder / "trace.csv")
             figures = {m: max(getattr(t, m) for t in run.trips) for m in METRICS}
-            row = cols["index"].index(i)
-            same = all(figures[m] == cols[m][row] for m in METRICS)
+            same = all(figures[m] == swept[m][rank - 1] for m in METRICS)
             if not same:
                 raise CraneServoError(f"scenario {i}: the single re-run does not reproduce "
                                       f"the batch's figures")
@@ -81,7 +85,7 @@ def write_report(spec: SweepSpec, out: str | Path, worst: int = 5,
             (folder / "metrics.json").write_text(json.dumps(
                 {"index": i, "parameters": w["parameters"], **run.metrics_dict()},
                 indent=2) + "\n")
-        (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (stage / "summary.json").write_text(summary_text(summary))
         (stage / "summary.md").write_text(summary_markdown(summary, spec.name))
         # Everything is written: drop the previous report's folders, which staged_folder
         # cannot replace (a folder moves only onto an empty one). parts/ stays.

@@ -5,14 +5,16 @@ the samples from the spec alone, runs the chunk in the compiled batch kernel
 (:func:`crane_servo.sim.batch.run_batch`) and returns one row per scenario (parameters,
 worst-over-trips metrics, the acceptance criteria, a score). :func:`run_sweep` hands the
 chunks that are not on disk yet to a Dask ``LocalCluster`` (processes on the loopback, one per
-core by default), to an existing cluster given its scheduler address, or runs them here
-(``workers=0``), and writes each finished chunk at once as ``parts/chunk-START-STOP.parquet``
-(atomically), so an interrupted sweep keeps what it finished and re-running resumes. The
-folder's ``sweep.json`` ties it to one spec (its digest) and chunk size.
+core by default, TLS), to an existing cluster given its scheduler address (:mod:`.cluster`),
+or runs them here (``workers=0``), and writes each finished chunk at once as
+``parts/chunk-START-STOP.parquet`` (atomically), so an interrupted sweep keeps what it
+finished and re-running resumes. The folder's ``sweep.json`` ties it to one spec (its digest)
+and chunk size.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -21,7 +23,7 @@ import time
 from dataclasses import fields
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 
@@ -29,11 +31,13 @@ from ...design.gains import Gains, design
 from ...errors import ConfigError
 from ..acceptance import PAPER_CRITERIA, check_trips, criteria_for
 from ..metrics import TripMetrics
+from .cluster import WORKER_WAIT_S, ClusterLost, on_dask
+from .cluster import SWEEP_CLUSTER_CONFIG, local_cluster  # noqa: F401  (their former home)
 from .sampling import sample_table, scenario_for
 from .spec import SweepSpec, parse_spec
 
 __all__ = ["METRICS", "SWEEP_CLUSTER_CONFIG", "SweepRun", "chunk_bounds", "local_cluster",
-           "run_chunk", "run_sweep", "read_results"]
+           "run_chunk", "run_sweep", "read_results", "write_results"]
 
 #: The per-scenario metrics: the worst (largest) value over the trips of each trip figure.
 METRICS = tuple(f.name for f in fields(TripMetrics) if f.name != "trip")
@@ -163,9 +167,23 @@ def read_results(out: str | Path) -> Any:
     return table.sort_by("index")
 
 
+def write_results(out: str | Path, dest: str | Path) -> None:
+    """Write every chunk of a sweep folder into one Parquet file ``dest``, in index order, one
+    chunk in memory at a time (the parts' names sort by their first index)."""
+    import pyarrow.parquet as pq
+
+    parts = sorted((Path(out) / "parts").glob("chunk-*.parquet"))
+    if not parts:
+        raise ConfigError(f"{out}: no finished chunks")
+    with pq.ParquetWriter(dest, pq.read_schema(parts[0])) as writer:
+        for part in parts:
+            writer.write_table(pq.read_table(part))
+
+
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
               scheduler: str | None = None, progress: Callable[[int, int], None] | None = None,
-              max_chunks: int | None = None) -> SweepRun:
+              max_chunks: int | None = None, security: Any = None,
+              worker_wait: float = WORKER_WAIT_S) -> SweepRun:
     """Run every chunk of ``spec`` not yet in ``out/parts``.
 
     Parameters
@@ -182,11 +200,18 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
         ``progress(chunks_done, chunks_total)`` after each chunk.
     max_chunks : int, optional
         Stop after computing this many chunks (an interrupted sweep, for tests).
+    security : distributed.Security, optional
+        The client's TLS credentials for ``scheduler`` (default: Dask's configuration).
+    worker_wait : float
+        Seconds to wait for a Dask worker, at the start or after the last one left.
 
     Raises
     ------
     ConfigError
         If ``out`` holds another sweep, or on bad ``workers``.
+    ClusterError
+        If the cluster is unreachable, refused (a worker without this crane_servo) or lost
+        (the message then says how many chunks are kept and how to resume).
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -198,7 +223,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     parts = out / "parts"
     parts.mkdir(exist_ok=True)
     try:
-        return _run_chunks(spec, parts, workers, scheduler, progress, max_chunks)
+        return _run_chunks(spec, parts, workers, scheduler, progress, max_chunks, security,
+                           worker_wait)
     except BaseException:
         # a sweep that failed before finishing any chunk leaves nothing behind; one that
         # finished some keeps them (re-running resumes)
@@ -209,7 +235,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
 
 def _run_chunks(spec: SweepSpec, parts: Path, workers: int | None, scheduler: str | None,
                 progress: Callable[[int, int], None] | None,
-                max_chunks: int | None) -> SweepRun:
+                max_chunks: int | None, security: Any, worker_wait: float) -> SweepRun:
     bounds = chunk_bounds(spec.samples, spec.chunk)
     todo = [b for b in bounds if not (parts / _part_name(*b)).exists()]
     reused = len(bounds) - len(todo)
@@ -226,58 +252,16 @@ def _run_chunks(spec: SweepSpec, parts: Path, workers: int | None, scheduler: st
             if progress is not None:
                 progress(done, len(bounds))
     elif todo:
-        for b, cols in _on_dask(spec.text, todo, workers, scheduler):
-            _write_part(parts, *b, cols)
-            done += 1
-            if progress is not None:
-                progress(done, len(bounds))
+        try:
+            with contextlib.closing(on_dask(run_chunk, spec.text, todo, workers, scheduler,
+                                            security, worker_wait)) as finished:
+                for b, cols in finished:
+                    _write_part(parts, *b, cols)
+                    done += 1
+                    if progress is not None:
+                        progress(done, len(bounds))
+        except ClusterLost as exc:
+            raise ClusterLost(f"{exc}; {done} of {len(bounds)} chunks are kept in {parts}: run "
+                              f"the same command again to resume") from None
     complete = all((parts / _part_name(*b)).exists() for b in bounds)
     return SweepRun(len(todo), reused, len(bounds), time.perf_counter() - t0, complete)
-
-
-#: The Dask settings of the sweeps' ``LocalCluster``. A task is one long C call, so whatever the
-#: cluster's servers do meanwhile only takes CPU from it: an idle 2-worker cluster with Dask's
-#: defaults keeps 6-10 % of this 2-core machine busy, with these 1-2 %.
-SWEEP_CLUSTER_CONFIG = {
-    # the statistical profiler: a stack sample of every thread 100 times a second (under the
-    # interpreter lock); of a task that is one C call it has nothing to tell
-    "distributed.worker.profile.enabled": False,
-    # the dashboard's CPU, memory and network figures, twice a second in every server
-    "distributed.admin.system-monitor.interval": "5s",
-    # the watchdog of blocked event loops, 50 times a second in every server
-    "distributed.admin.tick.interval": "500ms",
-    # the memory limits' check, 10 times a second (a chunk of 1,000 scenarios holds ~5 MB)
-    "distributed.worker.memory.monitor-interval": "1s",
-}
-
-
-def local_cluster(workers: int | None) -> Any:
-    """A ``LocalCluster`` of worker processes on the loopback, one thread each, with
-    :data:`SWEEP_CLUSTER_CONFIG` (the nannies hand the workers the configuration they were
-    created with)."""
-    import dask
-    from distributed import LocalCluster
-
-    n = workers or os.cpu_count() or 1
-    with dask.config.set(SWEEP_CLUSTER_CONFIG):
-        # the scheduler's HTTP routes on a free loopback port (None still binds :8787)
-        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                            host="127.0.0.1", dashboard_address="127.0.0.1:0")
-
-
-def _on_dask(text: str, todo: Sequence[tuple[int, int]], workers: int | None,
-             scheduler: str | None) -> Any:
-    from distributed import Client, as_completed
-
-    cluster = None if scheduler else local_cluster(workers)
-    try:
-        with Client(scheduler or cluster, timeout="20s") as client:
-            futures = {client.submit(run_chunk, text, a, b, pure=False): (a, b)
-                       for a, b in todo}
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
-    except OSError as exc:
-        raise ConfigError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
-    finally:
-        if cluster is not None:
-            cluster.close()

@@ -11,6 +11,7 @@ two ranks the parameter, with the failure rate in the lower and upper half of th
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,18 +19,50 @@ import numpy as np
 from ..acceptance import PAPER_CRITERIA
 from .runner import METRICS
 
-__all__ = ["summarize", "summary_markdown", "QUANTILES"]
+__all__ = ["ResultColumns", "summarize", "summary_markdown", "QUANTILES"]
 
 #: Quantiles of each metric in the summary.
 QUANTILES = (0.0, 0.05, 0.5, 0.95, 0.99, 1.0)
 
 
-def _numeric(values: list[Any]) -> np.ndarray:
-    return np.array([float(v) for v in values], dtype=float)
+class ResultColumns:
+    """The columns of a sweep's results Parquet file, each read from the file when asked for
+    and not kept: a summary of 10^6 scenarios holds a few numpy columns (8 MB each) at a time,
+    never the rows as Python objects.
+
+    Parameters
+    ----------
+    path : path
+        A Parquet file of :func:`~.runner.run_chunk`'s columns, sorted by ``index``.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        import pyarrow.parquet as pq
+
+        self._file = pq.ParquetFile(path)
+        self.rows = self._file.metadata.num_rows
+
+    def arrow(self, *names: str) -> Any:
+        """The named columns as a ``pyarrow.Table``."""
+        # one thread: a reading thread pool keeps buffers of its own per thread
+        return self._file.read(columns=list(names), use_threads=False)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A column as numpy (``float`` with NaN for the metrics, ``bool``, ``int``...)."""
+        return self.arrow(name).column(0).to_numpy()
+
+    def flags(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A ``pass_*`` column as (applies, passed): where it has a value, and that value."""
+        import pyarrow.compute as pc
+
+        col = self.arrow(name).column(0)
+        return (pc.is_valid(col).to_numpy(zero_copy_only=False),
+                pc.fill_null(col, False).to_numpy(zero_copy_only=False))
 
 
-def summarize(cols: dict[str, list[Any]], parameters: list[str], worst: int = 5) -> dict[str, Any]:
-    """Summarize a sweep's rows (the columns of :func:`~.runner.run_chunk`, all chunks).
+def summarize(path: str | Path, parameters: list[str], worst: int = 5) -> dict[str, Any]:
+    """Summarize a sweep's results file (the columns of :func:`~.runner.run_chunk`, all chunks,
+    in index order) from its Parquet columns.
 
     Returns
     -------
@@ -40,42 +73,47 @@ def summarize(cols: dict[str, list[Any]], parameters: list[str], worst: int = 5)
         -> the two parameters most correlated with its worst value / limit), ``status``
         counts.
     """
-    from scipy.stats import spearmanr
+    from scipy.stats import rankdata
 
-    n = len(cols["index"])
+    cols = ResultColumns(path)
+    n = cols.rows
     rates: dict[str, Any] = {}
     for name in [c.name for c in PAPER_CRITERIA] + ["all"]:
-        flags = [v for v in cols[f"pass_{name}"] if v is not None]
-        rates[name] = {"rate": (sum(flags) / len(flags)) if flags else None,
-                       "passed": int(sum(flags)), "of": len(flags)}
+        applies, passed = cols.flags(f"pass_{name}")
+        of, ok = int(applies.sum()), int(passed.sum())
+        rates[name] = {"rate": ok / of if of else None, "passed": ok, "of": of}
     quantiles = {}
     for m in METRICS:
-        v = _numeric(cols[m])
+        v = cols[m]
         v = v[np.isfinite(v)]
         quantiles[m] = {str(q): (float(np.quantile(v, q)) if v.size else None)
                         for q in QUANTILES}
-    score = _numeric(cols["score"])
+    score = cols["score"]
     order = np.argsort(-np.where(np.isfinite(score), score, np.inf), kind="stable")
     worst_rows = []
-    for i in order[:worst]:
-        failed = [c.name for c in PAPER_CRITERIA if cols[f"pass_{c.name}"][i] is False]
-        if cols["faults"][i]:
-            failed.append(f"controller fault (bits {cols['faults'][i]})")
-        worst_rows.append({"index": int(cols["index"][i]), "score": float(score[i]),
-                           "status": cols["status"][i], "failed": failed,
-                           "parameters": {p: _plain(cols[p][i]) for p in parameters}})
-    fails = ~np.array(cols["pass_all"], dtype=bool)
+    picked = {name: cols.arrow(name).column(0).take(order[:worst]).to_pylist()  # one at a time
+              for name in ("index", "status", "faults",
+                           *(f"pass_{c.name}" for c in PAPER_CRITERIA), *parameters)}
+    for k, i in enumerate(order[:worst]):
+        row = {name: values[k] for name, values in picked.items()}
+        failed = [c.name for c in PAPER_CRITERIA if row[f"pass_{c.name}"] is False]
+        if row["faults"]:
+            failed.append(f"controller fault (bits {row['faults']})")
+        worst_rows.append({"index": row["index"], "score": float(score[i]),
+                           "status": row["status"], "failed": failed,
+                           "parameters": {p: row[p] for p in parameters}})
+    fails = ~cols["pass_all"]
     capped = np.where(np.isfinite(score), score, np.nanmax(score[np.isfinite(score)],
                                                            initial=1.0) * 10)
+    del score, order
+    capped_ranks = rankdata(capped)
+
     def rho_of(x: np.ndarray) -> float:
-        if n < 3 or np.ptp(x) == 0:
-            return 0.0
-        rho = float(spearmanr(x, capped).statistic)
-        return 0.0 if math.isnan(rho) else rho
+        return 0.0 if n < 3 or np.ptp(x) == 0 else _rho(rankdata(x), capped_ranks)
 
     sens = []
     for p in parameters:
-        x = _numeric(cols[p])
+        x = cols[p].astype(float)
         distance = np.abs(x - np.median(x))
         by_value, by_distance = rho_of(x), rho_of(distance)
         form, z = ("value", x) if abs(by_value) >= abs(by_distance) else ("distance", distance)
@@ -88,33 +126,45 @@ def summarize(cols: dict[str, list[Any]], parameters: list[str], worst: int = 5)
     sens.sort(key=lambda s: -abs(s["spearman_rho"]))
     # which parameter drives each criterion's failures: the strongest rank correlation with
     # that criterion's worst value / limit (value or distance from the middle)
-    drivers: dict[str, list[dict[str, Any]]] = {}
+    # the criteria that share the rows they apply to (all that ran; those with swing control)
+    # share the parameters' ranks too: each parameter is ranked once per set of rows
+    groups: dict[bytes, list[tuple[str, np.ndarray, np.ndarray]]] = {}
     for c in PAPER_CRITERIA:
-        applies = np.array([v is not None for v in cols[f"pass_{c.name}"]])
-        ratio = np.max([_numeric(cols[m]) for m in c.metrics], axis=0) / c.limit
+        applies, _ = cols.flags(f"pass_{c.name}")
+        ratio = np.max([cols[m] for m in c.metrics], axis=0) / c.limit
         keep = applies & np.isfinite(ratio)
         if keep.sum() < 3 or np.ptp(ratio[keep]) == 0:
             continue
-        ranked = []
+        groups.setdefault(np.packbits(keep).tobytes(), []).append(
+            (c.name, keep, rankdata(ratio[keep])))
+    ranked: dict[str, list[dict[str, Any]]] = {}
+    for group in groups.values():
+        keep = group[0][1]
         for p in parameters:
-            x = _numeric(cols[p])[keep]
+            x = cols[p].astype(float)[keep]
             d = np.abs(x - np.median(x))
-            options = [(0.0 if np.ptp(z) == 0 else float(spearmanr(z, ratio[keep]).statistic),
-                        form) for z, form in ((x, "value"), (d, "distance"))]
-            rho, form = max(options, key=lambda o: abs(0.0 if math.isnan(o[0]) else o[0]))
-            ranked.append({"parameter": p, "spearman_rho": 0.0 if math.isnan(rho) else rho,
-                           "form": form})
-        ranked.sort(key=lambda r: -abs(r["spearman_rho"]))
-        drivers[c.name] = ranked[:2]
-    status: dict[str, int] = {}
-    for s in cols["status"]:
-        status[s] = status.get(s, 0) + 1
+            forms = [(None if np.ptp(z) == 0 else rankdata(z), form)
+                     for z, form in ((x, "value"), (d, "distance"))]
+            for name, _, target in group:
+                options = [(0.0 if r is None else _rho(r, target), form) for r, form in forms]
+                rho, form = max(options, key=lambda o: abs(o[0]))
+                ranked.setdefault(name, []).append({"parameter": p, "spearman_rho": rho,
+                                                    "form": form})
+    drivers: dict[str, list[dict[str, Any]]] = {}
+    for c in PAPER_CRITERIA:
+        if c.name in ranked:
+            drivers[c.name] = sorted(ranked[c.name], key=lambda r: -abs(r["spearman_rho"]))[:2]
+    counts = cols.arrow("status").column(0).value_counts().to_pylist()
+    status = {c["values"]: int(c["counts"]) for c in counts}
     return {"scenarios": n, "pass_rates": rates, "quantiles": quantiles, "worst": worst_rows,
             "sensitivity": sens, "drivers": drivers, "status": status}
 
 
-def _plain(v: Any) -> Any:
-    return v.item() if isinstance(v, np.generic) else v
+def _rho(a: np.ndarray, b: np.ndarray) -> float:
+    """Spearman's rho of two rank arrays (scipy.stats.rankdata), as scipy.stats.spearmanr
+    computes it from the values (the same operations: the same bits); 0 where undefined."""
+    rho = float(np.corrcoef(np.column_stack((a, b)), rowvar=False)[1, 0])
+    return 0.0 if math.isnan(rho) else rho
 
 
 def summary_markdown(summary: dict[str, Any], title: str) -> str:
