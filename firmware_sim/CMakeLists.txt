@@ -78,20 +78,32 @@ endif()
 # ---- gains header ----------------------------------------------------------------------
 set(_gains_dir "${CMAKE_CURRENT_BINARY_DIR}/gains")
 if(NOT CRANE_SERVO_GAINS_HEADER)
-  # The paper's design, written by `crane-servo design --out firmware_sim/config`; a pytest
-  # test keeps it equal to what crane_servo.design.codegen generates.
+  # The paper's design with its gains.json; a pytest test keeps it within the design's
+  # rounding of what crane_servo.design.codegen generates today.
   set(CRANE_SERVO_GAINS_HEADER "${CMAKE_CURRENT_SOURCE_DIR}/config/crane_servo_gains.h")
 endif()
 get_filename_component(_gains_src "${CRANE_SERVO_GAINS_HEADER}" ABSOLUTE)
 if(NOT EXISTS "${_gains_src}")
   message(FATAL_ERROR "CRANE_SERVO_GAINS_HEADER=${_gains_src} does not exist")
 endif()
-# Copied under the fixed name the application includes; re-copied when it changes.
-add_custom_command(OUTPUT "${_gains_dir}/crane_servo_gains.h"
+# Copied under the fixed name the application includes; re-copied when it changes. The
+# configuration it holds (gains.json beside the header, as crane_servo's harness writes it)
+# goes beside the image: what a harness compares the image with is the image's own.
+get_filename_component(_gains_src_dir "${_gains_src}" DIRECTORY)
+set(_gains_outputs "${_gains_dir}/crane_servo_gains.h")
+set(_gains_copies COMMAND ${CMAKE_COMMAND} -E copy "${_gains_src}" "${_gains_dir}/crane_servo_gains.h")
+set(_gains_depends "${_gains_src}")
+if(EXISTS "${_gains_src_dir}/gains.json")
+  list(APPEND _gains_outputs "${CMAKE_CURRENT_BINARY_DIR}/gains.json")
+  list(APPEND _gains_copies COMMAND ${CMAKE_COMMAND} -E copy "${_gains_src_dir}/gains.json"
+       "${CMAKE_CURRENT_BINARY_DIR}/gains.json")
+  list(APPEND _gains_depends "${_gains_src_dir}/gains.json")
+endif()
+add_custom_command(OUTPUT ${_gains_outputs}
                    COMMAND ${CMAKE_COMMAND} -E make_directory "${_gains_dir}"
-                   COMMAND ${CMAKE_COMMAND} -E copy "${_gains_src}" "${_gains_dir}/crane_servo_gains.h"
-                   DEPENDS "${_gains_src}" COMMENT "crane_servo_gains.h from ${_gains_src}")
-add_custom_target(crane_servo_gains DEPENDS "${_gains_dir}/crane_servo_gains.h")
+                   ${_gains_copies}
+                   DEPENDS ${_gains_depends} COMMENT "crane_servo_gains.h from ${_gains_src}")
+add_custom_target(crane_servo_gains ALL DEPENDS ${_gains_outputs})
 
 # ---- common compile settings -----------------------------------------------------------
 string(TOUPPER "${CRANE_SERVO_SCALAR}" _scalar_uc)
@@ -175,6 +187,9 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_executable(test_link_watchdog tests/test_link_watchdog.cpp)
   target_include_directories(test_link_watchdog PRIVATE app)
   target_compile_options(test_link_watchdog PRIVATE ${_fw_opts} -Wpedantic -Werror)
+  add_executable(test_seq_order tests/test_seq_order.cpp)
+  target_include_directories(test_seq_order PRIVATE app)
+  target_compile_options(test_seq_order PRIVATE ${_fw_opts} -Wpedantic -Werror)
   add_executable(hil_peer tests/hil_peer.cpp)
   target_link_libraries(hil_peer PRIVATE crane_servo_ctl)
   target_include_directories(hil_peer PRIVATE app "${_gains_dir}")
@@ -187,6 +202,7 @@ if(NOT CMAKE_CROSSCOMPILING)
            COMMAND replay_misuse $<TARGET_FILE:crane_servo_fw> ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(fw_replay_misuse PROPERTIES TIMEOUT 60)
   add_test(NAME fw_link_watchdog COMMAND test_link_watchdog)
+  add_test(NAME fw_seq_order COMMAND test_seq_order)
   foreach(_link stdio pty)
     add_test(NAME fw_hil_${_link} COMMAND hil_peer $<TARGET_FILE:crane_servo_fw> ${_link})
     set_tests_properties(fw_hil_${_link} PROPERTIES TIMEOUT 60)

@@ -240,6 +240,8 @@ set_tests_properties(firmware.posix-float.replay_misuse PROPERTIES
 # -icount on UART0 (the peer listens on 127.0.0.1, QEMU connects to it).
 add_test(NAME firmware.posix-float.link_watchdog COMMAND ${_posix_fw}/test_link_watchdog)
 set_tests_properties(firmware.posix-float.link_watchdog PROPERTIES FIXTURES_REQUIRED firmware_posix)
+add_test(NAME firmware.posix-float.seq_order COMMAND ${_posix_fw}/test_seq_order)
+set_tests_properties(firmware.posix-float.seq_order PROPERTIES FIXTURES_REQUIRED firmware_posix)
 foreach(_link stdio pty)
   add_test(NAME firmware.posix-float.hil_${_link}
            COMMAND ${_posix_fw}/hil_peer ${_posix_fw}/crane_servo_fw ${_link})

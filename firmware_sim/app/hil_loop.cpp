@@ -64,6 +64,7 @@ HilReport run_hil() {
     r.measurements = c.measurements;
     r.steps = c.steps;
     r.duplicates = c.duplicates;
+    r.stale = c.stale;
     r.seq_gaps = c.seq_gaps;
     r.watchdog_trips = g_session.watchdog().trips();
     r.max_step_cycles = c.max_step_cycles;

@@ -16,7 +16,7 @@ namespace fw {
 
 struct HilReport {
     std::uint32_t frames_ok, crc_errors, cobs_errors, oversize, malformed;
-    std::uint32_t measurements, steps, duplicates, seq_gaps, watchdog_trips;
+    std::uint32_t measurements, steps, duplicates, stale, seq_gaps, watchdog_trips;
     std::uint32_t max_step_cycles;
     std::uint32_t faults; /* latched at the end */
 };

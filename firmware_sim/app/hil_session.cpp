@@ -59,7 +59,7 @@ void HilSession::poll(std::uint64_t now_us) {
 void HilSession::handle(const wire::Message& m, std::uint64_t now_us) {
     using T = wire::MsgType;
     if (m.type == T::kHelloRequest) {
-        have_last_ = false; /* a (new) host: its numbering starts here */
+        order_.restart(); /* a (new) host: its numbering starts here */
         hello();
         return;
     }
@@ -69,26 +69,30 @@ void HilSession::handle(const wire::Message& m, std::uint64_t now_us) {
         return;
     }
     const bool is_measurement = m.type == T::kMeasurement;
-    if (have_last_ && m.seq == last_seq_ && m.type == last_type_) {
+    /* The host numbers all its frames in one sequence; a gap is counted on new measurements,
+     * and not on the first one after a Reset (which restarts the check). */
+    const bool gap = order_.have() && check_gap_ &&
+                     m.seq != static_cast<std::uint16_t>(order_.newest() + 1u);
+    const SeqOrder::Verdict verdict = order_.take(m.seq);
+    if (verdict == SeqOrder::Verdict::kRepeat && m.type == last_type_) {
         if (is_measurement) {
             ++counters_.duplicates;
             ++counters_.measurements;
-            watchdog_.feed(now_us); /* a valid measurement frame arrived */
+            watchdog_.feed(now_us); /* the host is alive: it retransmits its sample */
         }
         if (last_reply_len_ != 0u) {
             send_(context_, last_reply_, last_reply_len_);
         }
         return;
     }
-    /* The host numbers all its frames in one sequence; a gap is counted on measurements,
-     * and not on the first one after a Reset (which restarts the check). */
-    if (is_measurement && have_last_ && check_gap_ &&
-        m.seq != static_cast<std::uint16_t>(last_seq_ + 1u)) {
+    if (verdict != SeqOrder::Verdict::kNew) { /* older, or the newest number on another type */
+        stale(m);
+        return;
+    }
+    if (is_measurement && gap) {
         ++counters_.seq_gaps;
     }
     check_gap_ = true;
-    have_last_ = true;
-    last_seq_ = m.seq;
     last_type_ = m.type;
     last_reply_len_ = 0u;
     switch (m.type) {
@@ -239,6 +243,31 @@ void HilSession::measurement(const wire::Message& m, std::uint64_t now_us) {
     }
 }
 
+void HilSession::stale(const wire::Message& m) {
+    using T = wire::MsgType;
+    if (m.type == T::kTelemetryRequest) {
+        telemetry(wire::kTelemetryRequested, false); /* reads nothing old: answered as asked */
+        return;
+    }
+    wire::Message r{};
+    if (m.type == T::kMeasurement) {
+        /* Not a step and not the watchdog's food: a replay cannot keep a dead link alive. */
+        ++counters_.measurements;
+        ++counters_.stale;
+        r.type = T::kCommand;
+        r.body.command.echo_seq = m.seq;
+        r.body.command.status = kStatusStale;
+        r.body.command.faults = faults_;
+    } else {
+        r.type = T::kAck;
+        r.body.ack.acked_type = static_cast<std::uint8_t>(m.type);
+        r.body.ack.status = kStatusStale;
+        r.body.ack.acked_seq = m.seq;
+        r.body.ack.faults = faults_;
+    }
+    send(r, false); /* the reply cache stays the newest frame's */
+}
+
 void HilSession::telemetry(std::uint8_t reason, bool cache) {
     wire::Message r{};
     r.type = wire::MsgType::kTelemetry;
@@ -247,7 +276,7 @@ void HilSession::telemetry(std::uint8_t reason, bool cache) {
     t.faults = faults_;
     t.link = reader_.stats().counters();
     t.seq_gaps = counters_.seq_gaps;
-    t.duplicates = counters_.duplicates;
+    t.duplicates = counters_.duplicates + counters_.stale; /* answered without a step */
     t.watchdog_trips = watchdog_.trips();
     t.steps = counters_.steps;
     t.max_step_cycles = counters_.max_step_cycles;

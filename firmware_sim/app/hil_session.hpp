@@ -14,8 +14,11 @@
  *                step (only the step is timed: Command.step_cycles), the voltages to the
  *                motors (hal_write_voltages), Command echoing the measurement's seq
  *   TelemetryRequest -> Telemetry
- * A frame with the seq and type of the previous one is a retransmission: its reply is sent
- * again, nothing is executed twice (the controller never steps twice on one sample). A Hello
+ * Only a frame with a new sequence number is acted on (seq_order.hpp, 16-bit wrap): the newest
+ * frame's number again (same type) is a retransmission, its reply is sent again; an older
+ * number (a delayed, reordered or replayed frame) is answered with status kStatusStale and
+ * nothing is done: a Command with 0 V that is not a step, an Ack of a Reset or StartMove not
+ * executed. So the controller steps once per new measurement, never on a stale one. A Hello
  * starts the numbering afresh. A fault that latches (the link watchdog, the controller's
  * measurement check) sends one unasked Telemetry (reason kTelemetryFault).
  *
@@ -37,6 +40,7 @@
 #include "crane_servo/wire/frame_writer.hpp"
 #include "crane_servo/wire/messages.hpp"
 #include "link_watchdog.hpp"
+#include "seq_order.hpp"
 
 namespace fw {
 
@@ -44,10 +48,11 @@ namespace fw {
 using LinkSend = void (*)(void* context, const std::uint8_t* bytes, std::size_t n);
 
 struct HilCounters {
-    std::uint32_t measurements;  /* valid Measurement frames (retransmissions included) */
+    std::uint32_t measurements;  /* valid Measurement frames (repeats and stale ones included) */
     std::uint32_t steps;         /* controller steps since the last Reset */
     std::uint32_t duplicates;    /* retransmitted measurements answered from the reply cache */
-    std::uint32_t seq_gaps;      /* a measurement's seq other than the previous frame's + 1 */
+    std::uint32_t stale;         /* measurements older than the newest frame: not stepped */
+    std::uint32_t seq_gaps;      /* a new measurement's seq other than the newest frame's + 1 */
     std::uint32_t no_reset;      /* measurements / moves before any accepted Reset */
     std::uint32_t max_step_cycles;
 };
@@ -78,6 +83,8 @@ private:
     void reset(const crane_servo::wire::Message& m);
     void start_move(const crane_servo::wire::Message& m);
     void measurement(const crane_servo::wire::Message& m, std::uint64_t now_us);
+    /* A frame older than the newest: answered with kStatusStale, not acted on. */
+    void stale(const crane_servo::wire::Message& m);
     void telemetry(std::uint8_t reason, bool cache);
     void ack(const crane_servo::wire::Message& m, std::uint8_t status);
     /* Encodes, sends and (cache) keeps the bytes as the reply to the frame being handled. */
@@ -95,9 +102,8 @@ private:
     crane_servo::wire::Pacing pacing_ = crane_servo::wire::Pacing::kLockstep;
     bool reset_ok_ = false;
     bool check_gap_ = false; /* false: the next measurement's seq is not checked (a Reset) */
-    /* The previous host frame and the reply it got (retransmissions). */
-    bool have_last_ = false;
-    std::uint16_t last_seq_ = 0u;
+    /* The newest host frame (its number, its type) and the reply it got (retransmissions). */
+    SeqOrder order_;
     crane_servo::wire::MsgType last_type_ = crane_servo::wire::MsgType::kHelloRequest;
     std::uint8_t last_reply_[crane_servo::wire::kMaxEncodedFrame] = {};
     std::size_t last_reply_len_ = 0u;

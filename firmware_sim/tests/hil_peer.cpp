@@ -42,6 +42,7 @@
 #include "crane_servo/wire/frame_reader.hpp"
 #include "crane_servo/wire/frame_writer.hpp"
 #include "crane_servo_gains.h"
+#include "seq_order.hpp"
 
 namespace wire = crane_servo::wire;
 
@@ -339,6 +340,40 @@ void run_session(Link& k, const Target& target) {
                "retransmitted measurement -> the same command");
         const std::int32_t c2[3] = {39, -13, 0};
         expect(step_matches(k, twin, c2), "... and the controller stepped once");
+    }
+
+    /* A stale frame (issue 24): a measurement older than the newest one, and an old Reset,
+     * arriving late -> answered with status 0x43, nothing done: the next step is the twin's. */
+    {
+        const std::int32_t c[3] = {42, -14, 0};
+        wire::Message mm = measurement(c[0], c[1], c[2]);
+        std::uint8_t frame[wire::kMaxEncodedFrame];
+        const std::uint16_t old_seq = k.writer.next_seq();
+        const std::size_t n = k.send(mm, frame);
+        float u[2];
+        twin.step(c, u);
+        wire::Message r;
+        expect(k.recv(&r, 2000 * g_patience) && r.body.command.echo_seq == old_seq,
+               "measurement answered");
+        const std::int32_t c2[3] = {45, -15, 0};
+        expect(step_matches(k, twin, c2), "the next one stepped");
+        k.send_bytes(frame, n); /* the first again, now older than the newest */
+        expect(k.recv(&r, 2000 * g_patience) && r.type == wire::MsgType::kCommand &&
+                   r.body.command.echo_seq == old_seq && r.body.command.status == fw::kStatusStale &&
+                   r.body.command.u[0] == 0.0f && r.body.command.u[1] == 0.0f,
+               "an older measurement -> a Command with status 0x43 (stale), 0 V, echoing it");
+        wire::Message rs = reset_msg(0.0f, 0.0f, wire::Pacing::kLockstep);
+        std::uint8_t reset_frame[wire::kMaxEncodedFrame];
+        const std::uint16_t reset_seq = k.writer.next_seq();
+        const std::size_t rn = k.writer.write(rs, reset_frame, sizeof reset_frame);
+        const std::int32_t c3[3] = {48, -16, 0};
+        expect(step_matches(k, twin, c3), "a Reset numbered but not yet sent: the step goes on");
+        k.send_bytes(reset_frame, rn); /* the Reset arrives after the newer measurement */
+        expect(k.recv(&r, 2000 * g_patience) && r.type == wire::MsgType::kAck &&
+                   r.body.ack.acked_seq == reset_seq && r.body.ack.status == fw::kStatusStale,
+               "an older Reset -> Ack status 0x43, not executed");
+        const std::int32_t c4[3] = {51, -17, 0};
+        expect(step_matches(k, twin, c4), "... neither stepped nor reset the controller");
     }
 
     /* The cut link, in real time with the default watchdog (1.5 Ts): a fresh reset, one

@@ -21,19 +21,10 @@ from crane_servo.links.serial.faults import CutPort, FaultRates, FaultyPort, fra
 from crane_servo.links.serial.pacing import Lockstep
 from crane_servo.links.serial.protocol import FAULT_LINK_WATCHDOG, MsgType
 from crane_servo.model.trips import paper_trips
+from crane_servo.target.image_gains import image_config, image_for
 from crane_servo.target.tools import source_dir
 
 IMAGE = "posix-float"
-
-
-@pytest.fixture(scope="module")
-def build_root(require_tool):
-    require_tool("cmake")
-    from crane_servo.experiments.hil_launch import _build
-
-    root = source_dir() / "build" / "pytest-hil"
-    _build(IMAGE, root)
-    return root
 
 
 @pytest.fixture(scope="module")
@@ -41,11 +32,21 @@ def paper(gains):
     return next(s for s in paper_scenarios() if s.name == "swing_control")
 
 
+@pytest.fixture(scope="module")
+def build_root(require_tool, gains, paper):
+    """The image of the paper's configuration, built (or found) once for the module."""
+    require_tool("cmake")
+    root = source_dir() / "build" / "pytest-hil"
+    image_for(IMAGE, gains, paper.controller_config(gains), root)
+    return root
+
+
 def _run(gains, scenario, build_root, wrap=None, info=None, pacing=None):
     info = info if info is not None else LaunchInfo()
-    with launch(IMAGE, build_root, build=False, info=info) as port:
+    image = image_for(IMAGE, gains, scenario.controller_config(gains), build_root)
+    with launch(image, info=info) as port:
         return run_hil(gains, scenario, wrap(port) if wrap else port, pacing, target="host",
-                       pids=[info.pid])
+                       pids=[info.pid], config=image_config(image))
 
 
 @pytest.fixture(scope="module")

@@ -47,9 +47,12 @@ def test_clean_run_is_the_in_process_run_and_meets_the_paper(clean) -> None:
     assert max(trip.max_abs_voltage_x_v, trip.max_abs_voltage_l_v) <= 24
     s = clean.stats
     assert s.retransmits == 0 and s.crc_errors == 0 and s.seq_gaps == 0
-    # one measurement and one command per sample, plus hello, reset, move, telemetry
-    assert s.frames_sent == 1400 + 4 and s.frames_received == 1400 + 4
-    assert s.bytes_sent == 1400 * 22 + 10 + 26 + 22 + 10  # docs/serial_protocol.md sizes
+    # one measurement and one command per sample, plus hello, reset, move, telemetry and
+    # the stop frame (a reset, acknowledged)
+    assert s.frames_sent == 1400 + 5 and s.frames_received == 1400 + 5
+    assert s.bytes_sent == 1400 * 22 + 10 + 26 + 22 + 10 + 26  # docs/serial_protocol.md sizes
+    assert clean.stop == "confirmed" and clean.ended == "completed"
+    assert s.repeated_replies == s.out_of_order == s.stale_answers == 0
 
 
 @pytest.mark.parametrize("scalar", ["fixed"])
@@ -136,8 +139,80 @@ def test_hil_command_writes_the_paper_outputs_and_the_link(tmp_path, capsys) -> 
     assert summary["swing_control"]["trips"][0]["trip"] == 1  # the paper's keys
     hil = summary["hil"]
     assert hil["comparison"]["identical_u"] is True and hil["samples"] == 1400
-    assert hil["link"]["frames_received"] == 1404 and hil["link"]["crc_errors"] == 0
+    assert hil["link"]["frames_received"] == 1405 and hil["link"]["crc_errors"] == 0
+    assert hil["ended"] == "completed" and hil["stop"] == "confirmed" and hil["error"] is None
     assert hil["link"]["latency"]["n"] == 1400
     trace = Trace.load(tmp_path / "trace_swing_control.csv")
     assert trace.columns == TRACE_COLUMNS and len(trace) == 1400
     assert (tmp_path / "comparison.txt").read_text().rstrip().endswith("rows)")
+
+
+def test_replayed_and_reordered_frames_never_step_the_python_board(gains, scenario,
+                                                                   clean) -> None:
+    """The Python board follows the firmware's rule (docs/serial_protocol.md, "Sequence
+    numbers"): 100 old measurements replayed and 5 % of the frames duplicated or reordered
+    both ways: one step per sample, the clean run's voltages, every extra frame counted."""
+    from crane_servo.links.serial.faults import ReplayPort, frame_type
+    from crane_servo.links.serial.protocol import MsgType
+
+    rates = FaultRates(duplicate=0.05, reorder=0.05)
+    board = _peer(gains, scenario)
+    replay = ReplayPort(board, start=600, count=100, lag=300,
+                        counts=lambda f: frame_type(f) == MsgType.MEASUREMENT)
+    port = FaultyPort(replay, out=rates, inbound=rates, seed=24)
+    result = run_hil(gains, scenario, port, target="python")
+    assert result.error is None and board.steps == 1400
+    for col in ("u_x", "u_l", "x", "l", "theta", "faults"):
+        np.testing.assert_array_equal(result.run.trace[col], clean.run.trace[col])
+    hits, s = port.counts(), result.summary()["link"]
+    assert board.stale >= 100 and s["stale_answers"] >= 100  # the replays, and late copies
+    assert board.duplicates >= 1 and s["repeated_replies"] >= hits["in.duplicate"]
+    assert s["board"]["duplicates"] == board.duplicates + board.stale
+
+
+def test_a_replay_from_an_earlier_session_fails_the_run_on_the_python_board(gains,
+                                                                           scenario) -> None:
+    """Frames of an earlier run, numbered ahead of this one, reach the controller: the run
+    fails with one line."""
+    from crane_servo.links.serial.faults import ReplayPort, frame_type
+    from crane_servo.links.serial.protocol import MsgType
+
+    def meas(f: bytes) -> bool:
+        return frame_type(f) == MsgType.MEASUREMENT
+
+    first = ReplayPort(_peer(gains, scenario), start=1, count=0, counts=meas)
+    assert run_hil(gains, scenario, first, target="python").error is None
+    board = _peer(gains, scenario)
+    port = ReplayPort(board, start=200, count=100, frames=first.recorded[700:800], counts=meas)
+    result = run_hil(gains, scenario, port, target="python")
+    assert result.error is not None and "\n" not in result.error
+    assert "did not send" in result.error or "stale" in result.error, result.error
+    assert result.ended == "error" and result.stop == "confirmed"
+
+
+def test_python_board_steps_through_the_sequence_wrap(gains, scenario) -> None:
+    """Numbers 65533 .. 2 (through 65535 -> 0, a long real-time run's wrap) each step once;
+    the repeat of the newest is answered again, one from before the wrap as stale."""
+    from crane_servo.links.serial.protocol import (STATUS_STALE, Ack, Command, FrameReader,
+                                                   HelloRequest, Measurement, Reset, StartMove,
+                                                   encode_frame)
+
+    board = _peer(gains, scenario)
+    reader = FrameReader()
+
+    def ask(message, seq: int):
+        board.write(encode_frame(message, seq & 0xFFFF))
+        return [f.message for f in reader.feed(board.read(1 << 16))]
+
+    ask(HelloRequest(), 65530)
+    assert ask(Reset(0.05, 0.25), 65531) == [Ack(0x02, 0, 65531, 0)]
+    assert ask(StartMove(0.5, 0.05, 0), 65532)[0].status == 0
+    answers = [ask(Measurement((0, 0, 0)), seq)[0] for seq in range(65533, 65539)]
+    assert [a.echo_seq for a in answers] == [65533, 65534, 65535, 0, 1, 2]
+    assert all(isinstance(a, Command) and a.status == 0 for a in answers)
+    assert board.steps == 6
+    assert ask(Measurement((0, 0, 0)), 2) == [answers[-1]]  # the newest again: same answer
+    stale = ask(Measurement((9, 9, 9)), 65535)[0]  # from before the wrap
+    assert stale.status == STATUS_STALE and stale.echo_seq == 65535 and stale.u == (0.0, 0.0)
+    assert ask(Reset(0.0, 0.0), 65534)[0].status == STATUS_STALE  # not executed either
+    assert board.steps == 6 and board.duplicates == 1 and board.stale == 1

@@ -14,7 +14,6 @@ controller to one row (the worst trip of each figure), :func:`format_table` prin
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import shutil
 import subprocess
@@ -26,6 +25,7 @@ from ..controller.config import CorrectionMode
 from ..controller.registry import CONTROLLERS, DOUBLE_ONLY, backends
 from ..design.gains import Gains
 from ..errors import ConfigError, CraneServoError
+from ..files.writers import summary_text
 from ..model.trips import Trip, paper_trips
 from ..target.tools import source_dir
 from .closed_loop import ProgressFn
@@ -241,7 +241,7 @@ def write_comparison(runs: Sequence[ControllerRun], rows: Sequence[dict[str, Any
          "swing": [{k: (None if isinstance(v, float) and math.isinf(v) else v)
                     for k, v in dataclasses.asdict(s).items()} for s in run.swing]}
         for run, row in zip(runs, rows)]}
-    written[1].write_text(json.dumps(data, indent=2) + "\n")
+    written[1].write_text(summary_text(data))
     if plot:
         from .compare_controllers_plot import plot_comparison
         written.append(plot_comparison(runs, folder / "comparison.png"))

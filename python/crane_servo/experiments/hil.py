@@ -13,7 +13,9 @@ Targets (:data:`TARGETS`): ``host`` (the POSIX firmware over a pty), ``mps2-an38
 float image) and ``mps2-an385`` (the M3 fixed-point image) under QEMU with the UART on a TCP
 socket, ``python`` (an in-process board, :class:`~crane_servo.links.serial.peer.PeerPort`:
 the harness without firmware), or any port URL (a board on ``/dev/ttyUSB0``).
-:func:`open_target` builds the image (``build/fw-<image>``) and starts and stops the process.
+:func:`open_target` builds the image of the run's configuration (or reuses it: images are kept by
+their configuration's hash, :mod:`crane_servo.target.image_gains`) and starts and stops the
+process; the in-process reference runs the image's own configuration.
 
 The HIL trace has the trace's columns; the controller's internal signals stay on the board,
 so those columns are NaN except what a Command carries (``u_x``, ``u_l``, ``faults``,
@@ -31,7 +33,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -39,10 +41,12 @@ from ..controller.binding import LibraryController
 from ..controller.config import ControllerConfig, HoistZone, Status
 from ..design.gains import Gains
 from ..errors import ConfigError, TransportError
+from ..files.writers import summary_text
 from ..links.realtime import realtime_section
 from ..links.serial.pacing import Lockstep, Pacing, link_occupancy
-from ..links.serial.session import CountCodec, LinkStats, SerialController
+from ..links.serial.session import CountCodec, LinkStats, SerialController, StaleFrameError
 from ..links.serial.transport import FrameStream, SerialLike
+from ..links.stop_signals import Signalled
 from ..model.trips import paper_trips
 from ..sim.plant import CranePlant
 from .closed_loop import ProgressFn, run_loop
@@ -52,6 +56,7 @@ from .paper import Run, Scenario
 from .trace import PLANT_COLUMNS, Trace
 
 if TYPE_CHECKING:
+    from ..target.images import Image
     from .hil_launch import LaunchInfo
 
 __all__ = ["TARGETS", "Target", "BoardCounts", "HilResult", "open_target", "run_hil",
@@ -142,6 +147,12 @@ class HilResult:
     controller: SerialController | None = None
     #: The scheduling of a real-time run (:meth:`RealtimeInfo.describe`), "" in lockstep.
     scheduling: str = ""
+    #: How the run ended: ``"completed"``, ``"error"`` (``error`` says why), or
+    #: ``"signal SIGTERM"`` (the signal's name).
+    ended: str = "completed"
+    #: The stop frame at the end (:meth:`SerialController.stop`): ``"confirmed"`` or
+    #: ``"not confirmed: ..."``.
+    stop: str = ""
 
     @property
     def identical(self) -> bool:
@@ -156,7 +167,8 @@ class HilResult:
             "target": self.target, "pacing": self.pacing, "board": self.board,
             "samples": len(self.run.trace), "wall_s": round(self.wall_s, 4),
             "samples_per_s": round(len(self.run.trace) / self.wall_s, 1) if self.wall_s else None,
-            "link": self.stats.as_dict(), "error": self.error,
+            "link": self.stats.as_dict(), "error": self.error, "ended": self.ended,
+            "stop": self.stop,
             "scheduling": self.scheduling or None,
             "comparison": {"reference": f"library {self.reference.scalar}, in-process",
                            "identical_u": self.identical,
@@ -175,29 +187,32 @@ def frame_bytes_per_sample() -> int:
 
 # ---------------------------------------------------------------------- targets
 @contextlib.contextmanager
-def open_target(target: str, config: ControllerConfig, resolution: Any,
+def open_target(target: str, gains: Gains, config: ControllerConfig,
                 port: str | None = None, build_root: str | Path | None = None,
-                baudrate: int = 1_000_000,
-                info: "LaunchInfo | None" = None) -> Iterator[SerialLike]:
-    """Start the board of ``target`` (build, launch) and yield its port; stop it after.
+                baudrate: int = 1_000_000, info: "LaunchInfo | None" = None,
+                notify: Callable[[str], None] | None = None) -> Iterator[SerialLike]:
+    """Start the board of ``target`` (build or reuse its image, launch) and yield its port.
 
     Parameters
     ----------
     target : str
         A key of :data:`TARGETS`.
+    gains : Gains
+        The design (the image's header and ``gains.json``; the Python board's resolution).
     config : ControllerConfig
-        The configuration (the Python board runs it; a firmware image is built with its own
-        gains header and checked by hash).
-    resolution : array_like
-        Encoder resolution of the Python board.
+        The configuration the board runs: a firmware image is built for it (once: kept by
+        its hash), the Python board runs it.
     port : str, optional
-        A port URL (``/dev/ttyUSB0``, ``socket://...``): use that board, start nothing.
+        A port URL (``/dev/ttyUSB0``, ``socket://...``): use that board, start nothing (its
+        hello's hash is checked against ``config`` by :func:`run_hil`).
     build_root : path-like, optional
-        Folder of the ``fw-<image>`` builds (default ``<source>/build``).
+        Folder of the ``fw-<image>/<hash>`` builds (default ``<source>/build``).
     baudrate : int
         Line rate of a real port.
     info : LaunchInfo, optional
-        Filled with the started firmware's command and process id (and its end).
+        Filled with the image, the started firmware's command and process id (and its end).
+    notify : callable, optional
+        Told one line before an image is built (:func:`~crane_servo.target.image_gains.image_for`).
 
     Raises
     ------
@@ -220,10 +235,12 @@ def open_target(target: str, config: ControllerConfig, resolution: Any,
     spec = TARGETS[target]
     if spec.image is None:
         from ..links.serial.peer import PeerPort
-        yield PeerPort(config, spec.scalar, resolution)
+        yield PeerPort(config, spec.scalar, gains.crane.resolution)
         return
+    from ..target.image_gains import image_for
     from . import hil_launch
-    with hil_launch.launch(spec.image, build_root, info=info) as p:
+    image = image_for(spec.image, gains, config, build_root, notify)
+    with hil_launch.launch(image, info=info) as p:
         yield p
 
 
@@ -236,9 +253,8 @@ def _plant(gains: Gains, scenario: Scenario) -> tuple[CranePlant, np.ndarray]:
                       initial), initial
 
 
-def _loop(gains: Gains, scenario: Scenario, controller: Any, plant: CranePlant,
-          initial: np.ndarray, progress: ProgressFn | None = None) -> Any:
-    config = scenario.controller_config(gains)
+def _loop(gains: Gains, scenario: Scenario, config: ControllerConfig, controller: Any,
+          plant: CranePlant, initial: np.ndarray, progress: ProgressFn | None = None) -> Any:
     return run_loop(plant, controller, _trips(gains, scenario), ts=config.ts,
                     n_final=config.n_final, n_correction=config.n_correction,
                     reset=(float(initial[0]), float(initial[2])), progress=progress,
@@ -250,22 +266,23 @@ def _trips(gains: Gains, scenario: Scenario) -> list[Any]:
 
 
 def reference_run(gains: Gains, scenario: Scenario, scalar: str,
-                  board_resolution: Any = None) -> Run:
-    """The scenario in-process, the library in ``scalar``, fed the board's counts path."""
-    config = scenario.controller_config(gains)
+                  board_resolution: Any = None, config: ControllerConfig | None = None) -> Run:
+    """The scenario in-process, the library in ``scalar`` configured with ``config`` (default
+    the scenario's), fed the board's counts path."""
+    config = config or scenario.controller_config(gains)
     plant, initial = _plant(gains, scenario)
     codec = CountCodec(plant.encoders, board_resolution, scalar)
     controller = BoardCounts(LibraryController(config, scalar), codec)  # type: ignore[arg-type]
-    result = _loop(gains, scenario, controller, plant, initial)
+    result = _loop(gains, scenario, config, controller, plant, initial)
     trace = result.trace
     faults = int(np.bitwise_or.reduce(trace["faults"].astype(np.int64)))
-    return Run(scenario, trace, result.trips, result.final_state, "library", scalar, faults)
+    return Run(scenario, trace, result.trips, result.final_state, "library", scalar, faults,
+               config=config)
 
 
 def _hil_metrics(trace: Trace, reference: Trace, scenario: Scenario, gains: Gains,
-                 final_state: np.ndarray) -> list[Any]:
+                 config: ControllerConfig, final_state: np.ndarray) -> list[Any]:
     """Trip figures of the HIL trace, tracking against the in-process reference trajectory."""
-    config = scenario.controller_config(gains)
     view = Trace(0, trace.columns)
     view.data, view.n_filled = trace.data[: len(trace)].copy(), len(trace)
     n = min(len(trace), len(reference))
@@ -288,7 +305,8 @@ def _hil_metrics(trace: Trace, reference: Trace, scenario: Scenario, gains: Gain
 def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing | None = None,
             target: str = "port", progress: ProgressFn | None = None,
             hello_timeout: float = 10.0, kick: float | None = None,
-            pids: Sequence[int] = ()) -> HilResult:
+            pids: Sequence[int] = (), config: ControllerConfig | None = None,
+            mismatch_hint: str = "rebuild the firmware with these gains") -> HilResult:
     """Run ``scenario`` with the controller on the board behind ``port``, then compare.
 
     Parameters
@@ -313,12 +331,20 @@ def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing |
         The board's processes (host firmware, QEMU): with real-time pacing they share the
         harness's :func:`~crane_servo.links.realtime.realtime_section` (SCHED_FIFO where
         permitted, no garbage collection mid-run).
+    config : ControllerConfig, optional
+        The configuration the board runs (an image's own, :func:`~crane_servo.target.
+        image_gains.image_config`); default the scenario's. The board's hello must carry its
+        hash; the in-process reference runs it.
+    mismatch_hint : str
+        What the refusal of a board with another configuration tells the user to do.
 
     Returns
     -------
     HilResult
-        The run (its trace ends at the sample where the link was lost, if it was: ``error``
-        says so), the in-process reference and the comparison.
+        The run (its trace ends at the sample where the link was lost, or a signal came:
+        ``error`` and ``ended`` say so), the in-process reference and the comparison. The
+        run fails (``error``) too when stale, replayed or foreign frames changed what the
+        board's controller saw. However it ends, the board gets the stop frame (``stop``).
 
     Raises
     ------
@@ -327,40 +353,63 @@ def run_hil(gains: Gains, scenario: Scenario, port: SerialLike, pacing: Pacing |
     ConfigError
         If the board runs another configuration or protocol version.
     """
-    config = scenario.controller_config(gains)
+    config = config or scenario.controller_config(gains)
     pacing = pacing or Lockstep()
     plant, initial = _plant(gains, scenario)
     controller = SerialController(FrameStream(port), plant.encoders, pacing,
                                   expect_config=config, hello_timeout=hello_timeout,
-                                  kick=kick)
+                                  kick=kick, mismatch_hint=mismatch_hint)
     recorder = _Recorder(controller, plant, config.ts, config.n_final + config.n_correction,
                          _trips(gains, scenario))
     error: str | None = None
+    ended = "completed"
+    trace: Trace | None = None
     with realtime_section(pids, enabled=pacing.realtime) as rt:
         started = time.perf_counter()
         try:
-            result = _loop(gains, scenario, recorder, plant, initial, progress)
+            result = _loop(gains, scenario, config, recorder, plant, initial, progress)
             trace, final_state = result.trace, result.final_state
+            wall = time.perf_counter() - started
+            try:
+                controller.telemetry()
+            except StaleFrameError:
+                raise
+            except TransportError:
+                pass  # no counters from the board: nothing to verify
+            controller.verify_steps(len(recorder.rows))  # stale frames stepped on: an error
         except TransportError as exc:
-            error = str(exc)
+            error, ended = str(exc), "error"
+        except (KeyboardInterrupt, Signalled) as exc:
+            ended = f"signal {_signal_name(exc)}"
+            error = f"interrupted by {_signal_name(exc)} at sample {len(recorder.rows)}"
+        if trace is None:
             trace, final_state = recorder.trace(), plant.state
-        wall = time.perf_counter() - started
-    if error is None:
-        with contextlib.suppress(TransportError):
-            controller.telemetry()
+            wall = time.perf_counter() - started
+    try:
+        stop = controller.stop()
+    except (KeyboardInterrupt, Signalled) as exc:  # the first signal came now: stop anyway
+        if not ended.startswith("signal"):
+            ended, error = f"signal {_signal_name(exc)}", f"interrupted by {_signal_name(exc)}"
+        stop = controller.stop()
     stats = controller.sync_stats()
     hello = dataclasses.asdict(controller.hello)
     hello["config_hash"] = f"0x{controller.hello.config_hash:016x}"
-    reference = reference_run(gains, scenario, controller.scalar, controller.hello.resolution)
+    reference = reference_run(gains, scenario, controller.scalar, controller.hello.resolution,
+                              config)
     faults = int(np.bitwise_or.reduce(trace["faults"].astype(np.int64))) if len(trace) else 0
-    trips = _hil_metrics(trace, reference.trace, scenario, gains, final_state)
+    trips = _hil_metrics(trace, reference.trace, scenario, gains, config, final_state)
     run = Run(scenario, trace, trips, final_state, f"firmware ({target})", controller.scalar,
-              faults)
+              faults, config=config)
     comparison = compare_traces(reference.trace, trace, columns=COMPARED_COLUMNS,
                                 name_a=f"in-process {controller.scalar}",
                                 name_b=f"HIL {target}")
     return HilResult(target, pacing.name, run, reference, comparison, stats, wall, hello, error,
-                     controller, rt.describe() if pacing.realtime else "")
+                     controller, rt.describe() if pacing.realtime else "", ended, stop)
+
+
+def _signal_name(exc: BaseException) -> str:
+    """The signal that ended a run (a Ctrl-C without :class:`SignalGuard` is SIGINT)."""
+    return exc.name if isinstance(exc, Signalled) else "SIGINT"
 
 
 class _Recorder:
@@ -405,12 +454,13 @@ class _Recorder:
 
 
 # ---------------------------------------------------------------------- output
-def write_hil_outputs(result: HilResult, gains: Gains, out: str | Path) -> Path:
+def write_hil_outputs(result: HilResult, gains: Gains, out: str | Path,
+                      image: "Image | None" = None) -> Path:
     """Write the run as ``crane-servo paper`` does, plus the link and the comparison.
 
-    ``summary.json`` (the paper's keys, and ``"hil"``), ``trace_<run>.csv`` (the HIL
-    trace), ``trace_<run>_inprocess.csv`` (the reference), ``comparison.txt``, gains and
-    parameters.
+    ``summary.json`` (the paper's keys, and ``"hil"`` with the image's files), ``trace_<run>.csv``
+    (the HIL trace), ``trace_<run>_inprocess.csv`` (the reference), ``comparison.txt``, the
+    gains and header of the configuration the board ran, and the parameters.
     """
     from .report import write_outputs
 
@@ -418,18 +468,13 @@ def write_hil_outputs(result: HilResult, gains: Gains, out: str | Path) -> Path:
     out = write_outputs({name: result.run}, gains, out, plots=False)
     summary = json.loads((out / "summary.json").read_text())
     summary["hil"] = result.summary()
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json) + "\n")
+    if image is not None:
+        summary["hil"]["image"] = {"elf": str(image.elf),
+                                   "gains": str(image.build_dir / "gains.json")}
+    (out / "summary.json").write_text(summary_text(summary))
     result.reference.trace.to_csv(out / f"trace_{name}_inprocess.csv")
     (out / "comparison.txt").write_text("\n".join(result.comparison.lines()) + "\n")
     return out
-
-
-def _json(value: Any) -> Any:
-    if isinstance(value, (np.integer, np.floating)):
-        return value.item()
-    if isinstance(value, tuple):
-        return list(value)
-    raise TypeError(f"not JSON: {type(value).__name__}")
 
 
 def hil_lines(result: HilResult, ts: float) -> list[str]:
@@ -452,8 +497,12 @@ def hil_lines(result: HilResult, ts: float) -> list[str]:
         f"{link_occupancy(per, ts, 115200):.1%} at 115200 baud, "
         f"{link_occupancy(per, ts, 1_000_000):.1%} at 1000000 (x 8 bits / Ts)",
     ]
+    lines.append(f"stop frame (0 V): {result.stop}; stale or repeated frames answered without "
+                 f"a step: board {(s.board or {}).get('duplicates', '?')}, stale answers "
+                 f"{s.stale_answers}, repeated {s.repeated_replies}, out of order "
+                 f"{s.out_of_order}")
     if result.error:
-        lines.append(f"link lost: {result.error}")
+        lines.append(f"run ended ({result.ended}): {result.error}")
     lines += result.comparison.lines()
     lines.append(f"max |du| vs in-process library {result.run.scalar}: "
                  f"{max(result.comparison['u_x'].max_abs, result.comparison['u_l'].max_abs):.3g}"

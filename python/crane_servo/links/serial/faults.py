@@ -11,7 +11,9 @@ duplicate, a reorder (held back and sent after the next frame), a delay, and a t
 what was done to which frame.
 
 :class:`CutPort` cuts the link after a number of frames: from then on writes vanish and/or
-reads return nothing, as with a pulled cable.
+reads return nothing, as with a pulled cable. :class:`ReplayPort` sends old or foreign frames
+again (a replay: the board must not step on a measurement it has answered, or that is not
+this run's).
 
 No threads: delayed and held frames are released when the port is next used after their
 time (the harness polls its port while it waits).
@@ -30,7 +32,8 @@ from ...errors import ConfigError
 from .protocol import FrameReader
 from .transport import SerialLike
 
-__all__ = ["FaultRates", "FaultEvent", "FaultyPort", "CutPort", "Direction", "frame_type"]
+__all__ = ["FaultRates", "FaultEvent", "FaultyPort", "CutPort", "ReplayPort", "Direction",
+           "frame_type"]
 
 #: Which way a fault acts: host to board (``"out"``), board to host (``"in"``), or both.
 Direction = Literal["out", "in", "both"]
@@ -366,6 +369,101 @@ class CutPort:
             if timeout:
                 time.sleep(timeout)  # a read blocks until its timeout, as on a dead line
             return b""
+        return self.port.read(size)
+
+    def flush(self) -> None:
+        """Wait until what was written has been sent."""
+        self.port.flush()
+
+    def close(self) -> None:
+        """Close the port."""
+        self.port.close()
+
+
+class ReplayPort:
+    """A port that replays frames: after each counted frame written from the ``start``-th
+    on, one recorded frame goes out too, ``count`` times in all.
+
+    What is replayed is either this link's own frame ``lag`` counted frames back (an old
+    frame of the same session, e.g. a measurement the board has already answered) or the
+    next of ``frames`` (frames recorded elsewhere, e.g. from an earlier session, whose
+    sequence numbers may be ahead of this one's).
+
+    Parameters
+    ----------
+    port : SerialLike
+        The real port.
+    start : int
+        The counted frame after which the first replay goes out (1 = after the first).
+    count : int
+        Frames replayed in all.
+    lag : int
+        How many counted frames back the replayed frame of this link is (used without
+        ``frames``).
+    frames : sequence of bytes, optional
+        Encoded frames to replay instead, in order.
+    counts : callable, optional
+        Which written frames count (and are recorded); default every frame.
+    """
+
+    def __init__(self, port: SerialLike, start: int, count: int, lag: int = 1,
+                 frames: "list[bytes] | None" = None,
+                 counts: Callable[[bytes], bool] | None = None) -> None:
+        if start < 1 or count < 0 or lag < 1:
+            raise ConfigError(f"ReplayPort needs start >= 1, count >= 0, lag >= 1, got "
+                              f"{start!r}, {count!r}, {lag!r}")
+        self.port, self.start, self.count, self.lag = port, start, count, lag
+        self._source = None if frames is None else list(frames)
+        self._counts = counts or (lambda frame: True)
+        #: Every counted frame written (encoded, with its delimiter).
+        self.recorded: list[bytes] = []
+        #: The frames replayed, in order.
+        self.replayed: list[bytes] = []
+        self._partial = bytearray()
+
+    @property
+    def timeout(self) -> float | None:
+        """Read timeout of the wrapped port [s] (None: block)."""
+        return self.port.timeout
+
+    @timeout.setter
+    def timeout(self, value: float | None) -> None:
+        self.port.timeout = value
+
+    def write(self, data: bytes) -> int:
+        """Send ``data`` (and the replays it is due); return the number of bytes taken."""
+        data = bytes(data)
+        self.port.write(data)
+        self._partial += data
+        while (end := self._partial.find(b"\x00")) >= 0:
+            frame = bytes(self._partial[:end + 1])
+            del self._partial[:end + 1]
+            if frame != b"\x00" and self._counts(frame):
+                self.recorded.append(frame)
+                self._replay()
+        return len(data)
+
+    def _replay(self) -> None:
+        if len(self.recorded) < self.start or len(self.replayed) >= self.count:
+            return
+        if self._source is not None:
+            if len(self.replayed) >= len(self._source):
+                return
+            frame = self._source[len(self.replayed)]
+        elif len(self.recorded) > self.lag:
+            frame = self.recorded[-1 - self.lag]
+        else:
+            return
+        self.replayed.append(frame)
+        self.port.write(frame)
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes received and not yet read."""
+        return self.port.in_waiting
+
+    def read(self, size: int = 1) -> bytes:
+        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
         return self.port.read(size)
 
     def flush(self) -> None:

@@ -5,9 +5,11 @@ subset) whose other end is a board written in Python: what the harness writes is
 the protocol's :class:`~crane_servo.links.serial.protocol.FrameReader` and answered at once
 (Hello, Reset and StartMove with an Ack, Measurement with a Command, TelemetryRequest with a
 Telemetry), following ``docs/serial_protocol.md``: counts are converted as the board does
-(:class:`~crane_servo.links.serial.session.CountCodec`), a repeated measurement (same
-sequence number) is answered with the stored command, not stepped again. It tests the
-harness without firmware, and is the ``--firmware python`` target of ``crane-servo hil``.
+(:class:`~crane_servo.links.serial.session.CountCodec`), and only a frame with a new sequence
+number is acted on, as the firmware does (:mod:`.seq_order`): a repeat of the newest frame
+gets its stored answer again, an older one an answer with status ``STATUS_STALE`` (a Command
+at 0 V that is not a step, an Ack of a Reset or move not done). It tests the harness without
+firmware, and is the ``--firmware python`` target of ``crane-servo hil``.
 
 It has no clock, so no link watchdog: a cut link is the firmware's test.
 """
@@ -22,10 +24,12 @@ from ...controller.binding import LibraryController
 from ...controller.config import ControllerConfig, HoistZone
 from ...errors import LibraryError
 from ...sim.encoders import Encoders
-from .config_hash import config_hash
-from .protocol import (ACK_BAD_ARGUMENT, PROTOCOL_VERSION, TELEMETRY_REQUESTED, Ack, Command,
-                       FrameReader, HelloReply, HelloRequest, Measurement, Message, Reset,
-                       Scalar, StartMove, Telemetry, TelemetryRequest, encode_frame)
+from ...controller.config_hash import config_hash
+from .protocol import (ACK_BAD_ARGUMENT, PROTOCOL_VERSION, STATUS_STALE, TELEMETRY_REQUESTED,
+                       Ack, Command, FrameReader, HelloReply, HelloRequest, Measurement,
+                       Message, Reset, Scalar, StartMove, Telemetry, TelemetryRequest,
+                       encode_frame)
+from .seq_order import SeqOrder, Verdict
 from .session import CountCodec
 
 __all__ = ["PeerPort"]
@@ -61,9 +65,14 @@ class PeerPort:
         self._reader = FrameReader()
         self._out = bytearray()
         self._seq = 0
-        self._last: tuple[int, bytes] | None = None  # (measurement seq, command bytes)
+        self._order = SeqOrder()
+        self._last: tuple[type, bytes] | None = None  # the newest frame's type, its answer
+        #: Controller steps in all.
         self.steps = 0
+        self._steps_at_reset = 0
+        #: Measurements answered again (a repeat of the newest), and older ones (not stepped).
         self.duplicates = 0
+        self.stale = 0
         self.closed = False
 
     # ------------------------------------------------------------------ port
@@ -104,16 +113,42 @@ class PeerPort:
 
     def _handle(self, seq: int, msg: Message) -> None:
         if isinstance(msg, HelloRequest):
+            self._order.restart()  # a (new) host: its numbering starts here
             self._send(HelloReply(PROTOCOL_VERSION, int(_SCALARS[self.scalar]), 0,
                                   int(round(self.config.ts * 1e6)), 0,
                                   config_hash(self.config), self.resolution, "python-peer"))
-        elif isinstance(msg, Reset):
+            return
+        verdict = self._order.take(seq)
+        if verdict is Verdict.REPEAT and self._last is not None and self._last[0] is type(msg):
+            self.duplicates += isinstance(msg, Measurement)
+            self._out += self._last[1]  # a retransmission: the same answer, nothing done again
+            return
+        if verdict is not Verdict.NEW:
+            self._stale(seq, msg)
+            return
+        start = len(self._out)
+        self._act(seq, msg)
+        self._last = (type(msg), bytes(self._out[start:]))
+
+    def _stale(self, seq: int, msg: Message) -> None:
+        """An older frame: answered with ``STATUS_STALE``, not acted on."""
+        faults = int(self.controller.signals()["faults"])
+        if isinstance(msg, Measurement):
+            self.stale += 1
+            self._send(Command((0.0, 0.0), faults, 0, 0, seq, STATUS_STALE, 0))
+        elif isinstance(msg, (Reset, StartMove)):
+            self._send(Ack(int(msg.TYPE), STATUS_STALE, seq, faults))
+        elif isinstance(msg, TelemetryRequest):
+            self._telemetry()
+
+    def _act(self, seq: int, msg: Message) -> None:
+        if isinstance(msg, Reset):
             if msg.pacing not in (0, 1):
                 self._ack(msg, seq, ACK_BAD_ARGUMENT)
                 return
             self.controller.reset(msg.x0, msg.l0)
             self._codec.reset(msg.x0, msg.l0)
-            self._last = None
+            self._steps_at_reset = self.steps  # Telemetry: steps since the last Reset
             self._ack(msg, seq, 0)
         elif isinstance(msg, StartMove):
             try:
@@ -123,19 +158,19 @@ class PeerPort:
                 return
             self._ack(msg, seq, 0)
         elif isinstance(msg, Measurement):
-            if self._last is not None and self._last[0] == seq:
-                self.duplicates += 1  # a retransmission: the same answer, no second step
-                self._out += self._last[1]
-                return
             y = self._codec.board_y(msg.counts)
             u, status = self.controller.step_voltages(*y)
             s = self.controller.signals()
             self.steps += 1
-            data = self._send(Command((float(u[0]), float(u[1])), int(s["faults"]), 0,
-                                      int(s["flags"]), seq, int(status), int(s["phase"])))
-            self._last = (seq, data)
+            self._send(Command((float(u[0]), float(u[1])), int(s["faults"]), 0,
+                               int(s["flags"]), seq, int(status), int(s["phase"])))
         elif isinstance(msg, TelemetryRequest):
-            st = self._reader.stats
-            self._send(Telemetry(TELEMETRY_REQUESTED, 0, st.frames_ok, st.crc_errors,
-                                 st.cobs_errors, st.oversize, st.malformed, 0,
-                                 self.duplicates, 0, self.steps, 0))
+            self._telemetry()
+
+    def _telemetry(self) -> None:
+        st = self._reader.stats
+        # duplicates: measurements answered without a step (repeats and older ones)
+        self._send(Telemetry(TELEMETRY_REQUESTED, 0, st.frames_ok, st.crc_errors,
+                             st.cobs_errors, st.oversize, st.malformed, 0,
+                             self.duplicates + self.stale, 0,
+                             self.steps - self._steps_at_reset, 0))

@@ -107,6 +107,8 @@ CAP_REAL_TIME = 2
 ACK_LINK_FAULT = 0x40
 ACK_BAD_ARGUMENT = 0x41
 ACK_UNSUPPORTED = 0x42
+#: Command / Ack status of a frame older than the board's newest: answered, not acted on.
+STATUS_STALE = 0x43
 FAULT_LINK_WATCHDOG = 0x400
 TELEMETRY_REQUESTED = 0
 TELEMETRY_FAULT = 1

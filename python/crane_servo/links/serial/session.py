@@ -13,6 +13,13 @@ Command echoing its sequence number, within the pacing's timeout; a lost frame i
 again (the same bytes, the same sequence number: the board answers a repeat with the
 command it already computed, so a retransmission does not step twice) up to the pacing's
 retries, then the run ends with a :class:`~crane_servo.errors.TransportError` of one line.
+
+Stale, repeated and out-of-order frames are counted (:class:`LinkStats`); the run ends with a
+one-line :class:`~crane_servo.errors.TransportError` when they changed what the board's
+controller saw: the board answered this sample's measurement as stale (it had taken a newer
+frame), or stepped on a measurement this run did not send, or (:meth:`SerialController.
+verify_steps`) stepped more often than there were samples. :meth:`SerialController.stop`
+sends the stop frame (a Reset: 0 V at once) and awaits its Ack.
 """
 
 from __future__ import annotations
@@ -29,22 +36,27 @@ from ...controller.config import ControllerConfig, HoistZone, Status
 from ...controller.twin import SIGNAL_NAMES
 from ...errors import ConfigError, TransportError
 from ...sim.encoders import Encoders
-from .config_hash import config_hash
+from ...controller.config_hash import config_hash
 from .pacing import LatencyStats, Lockstep, Pacing, RealTime
-from .protocol import (ACK_LINK_FAULT, FAULT_LINK_WATCHDOG, PROTOCOL_VERSION, Ack, Command,
-                       Frame, HelloReply,
-                       HelloRequest, Measurement, Message, Reset, Scalar, StartMove,
-                       Telemetry, TelemetryRequest, TELEMETRY_FAULT)
+from .seq_order import seq_newer
+from .protocol import (ACK_LINK_FAULT, FAULT_LINK_WATCHDOG, PROTOCOL_VERSION, STATUS_STALE,
+                       Ack, Command, Frame, HelloReply, HelloRequest, Measurement, Message,
+                       Reset, Scalar, StartMove, Telemetry, TelemetryRequest, TELEMETRY_FAULT)
 from .protocol import Pacing as WirePacing
 from .transport import FrameStream
 
-__all__ = ["CountCodec", "LinkStats", "SerialController", "SCALAR_NAMES", "fixed_edge_bits"]
+__all__ = ["CountCodec", "LinkStats", "SerialController", "StaleFrameError", "SCALAR_NAMES",
+           "fixed_edge_bits"]
 
 #: ``HelloReply.scalar`` -> the library's scalar name.
 SCALAR_NAMES = {Scalar.DOUBLE: "double", Scalar.FLOAT: "float", Scalar.FIXED: "fixed"}
 
 #: Signals a Command carries (the rest of the trace's signal columns are NaN).
 _CARRIED = ("faults", "flags", "phase", "u_x", "u_l", "y_x", "y_l", "y_theta")
+
+
+class StaleFrameError(TransportError):
+    """Stale, replayed or foreign frames changed what the board's controller saw."""
 
 
 class CountCodec:
@@ -160,12 +172,18 @@ class LinkStats:
     oversize: int = 0
     bad_version: int = 0
     resyncs: int = 0
-    #: Replies whose own sequence number did not follow the previous one (frames lost or
-    #: repeated on the way back).
+    #: Board frames numbered ahead of the newest one + 1 (frames lost on the way back).
     seq_gaps: int = 0
+    #: Board frames with the newest one's number again (a duplicate, a repeated answer).
+    repeated_replies: int = 0
+    #: Board frames older than the newest one (reordered or delayed on the way back).
+    out_of_order: int = 0
     retransmits: int = 0
     #: Commands for an earlier measurement (answers to a retransmission that came late).
     stale_replies: int = 0
+    #: Of those, the board's answers ``STATUS_STALE``: a measurement it got after a newer
+    #: one (delayed, duplicated or replayed on the way out), answered without a step.
+    stale_answers: int = 0
     deadline_misses: int = 0
     late_sends: int = 0
     fault_reports: int = 0
@@ -204,6 +222,8 @@ class SerialController:
         lets a sender send at any time) every ``kick`` seconds. QEMU's UART takes a byte per
         main-loop turn and its main loop waits for socket traffic: the idle bytes bring the
         round trip from ~50 ms to about a millisecond.
+    mismatch_hint : str
+        What the refusal of a board with another configuration tells the user to do.
 
     Raises
     ------
@@ -215,13 +235,15 @@ class SerialController:
 
     def __init__(self, stream: FrameStream, encoders: Encoders, pacing: Pacing | None = None,
                  expect_config: ControllerConfig | None = None,
-                 hello_timeout: float = 5.0, kick: float | None = None) -> None:
+                 hello_timeout: float = 5.0, kick: float | None = None,
+                 mismatch_hint: str = "rebuild the firmware with these gains") -> None:
         self.stream = stream
         self.kick = kick
         self.pacing: Pacing = pacing or Lockstep()
         self.stats = LinkStats()
         self._seq = 0
         self._last_rx_seq: int | None = None
+        self._stepping = False  # after the first Reset: a Command must answer our measurement
         self.k = 0
         #: Unasked Telemetry (a fault latched on the board): (sample, time received, message).
         self.fault_reports: list[tuple[int, float, Telemetry]] = []
@@ -235,8 +257,7 @@ class SerialController:
         if expect_config is not None and self.hello.config_hash != config_hash(expect_config):
             raise ConfigError(
                 f"the board runs another configuration: hash 0x{self.hello.config_hash:016x}, "
-                f"expected 0x{config_hash(expect_config):016x} (rebuild the firmware with "
-                f"these gains)")
+                f"expected 0x{config_hash(expect_config):016x}: {mismatch_hint}")
         self.codec = CountCodec(encoders, self.hello.resolution, self.scalar)
         self._u = np.zeros(2)
         self._cmd: Command | None = None
@@ -267,17 +288,34 @@ class SerialController:
                 return frame
             msg = frame.message
             if isinstance(msg, Command):
-                self.stats.stale_replies += 1
+                self._unasked_command(msg)
             elif isinstance(msg, Telemetry) and msg.reason == TELEMETRY_FAULT:
                 self.stats.fault_reports += 1
                 self.fault_reports.append((self.k, time.perf_counter(), msg))
 
+    def _unasked_command(self, cmd: Command) -> None:
+        """A Command that is not the one awaited: a late or stale answer, or one for a
+        measurement this run never sent (the board stepped on a replayed or foreign frame)."""
+        sent = (self._seq - 1) & 0xFFFF
+        if self._stepping and seq_newer(cmd.echo_seq, sent):
+            raise StaleFrameError(
+                f"the board stepped on a measurement this run did not send (seq "
+                f"{cmd.echo_seq}, newest sent {sent}, sample {max(self.k - 1, 0)}): replayed or "
+                f"foreign frames reached its controller")
+        self.stats.stale_replies += 1
+        self.stats.stale_answers += cmd.status == STATUS_STALE
+
     def _count_rx(self, frame: Frame) -> None:
         self.stats.frames_received += 1
-        last = self._last_rx_seq
-        if last is not None and frame.seq not in ((last + 1) & 0xFFFF, last):
-            self.stats.seq_gaps += 1  # (the same number again: a repeated answer, no gap)
-        self._last_rx_seq = frame.seq
+        newest = self._last_rx_seq
+        if newest is None or seq_newer(frame.seq, newest):
+            if newest is not None and frame.seq != (newest + 1) & 0xFFFF:
+                self.stats.seq_gaps += 1
+            self._last_rx_seq = frame.seq
+        elif frame.seq == newest:
+            self.stats.repeated_replies += 1
+        else:
+            self.stats.out_of_order += 1
 
     def _request(self, message: Message, want: Callable[[Frame], bool], what: str,
                  timeout: float, retries: int) -> Frame:
@@ -324,6 +362,45 @@ class SerialController:
         self.stats.board = {k: int(v) for k, v in msg.__dict__.items()}
         return msg
 
+    def verify_steps(self, samples: int) -> None:
+        """Check the board's step count (its last Telemetry) against the samples answered.
+
+        Raises
+        ------
+        StaleFrameError
+            If the board stepped more often than there were samples since the Reset: its
+            controller ran on measurements that were not this run's samples.
+        """
+        board = self.stats.board
+        if board is not None and board["steps"] > samples:
+            raise StaleFrameError(
+                f"the board stepped {board['steps']} times for {samples} samples: stale, "
+                f"replayed or foreign measurements reached its controller")
+
+    def stop(self) -> str:
+        """Send the stop frame, a Reset at the run's reset position (the board applies 0 V at
+        once and steps no more until a measurement comes), and await its Ack. A board that
+        took a frame numbered ahead of ours (a replay) answers it as stale: then a Hello
+        restarts its numbering and the Reset goes again.
+
+        Returns
+        -------
+        str
+            ``"confirmed"``, or ``"not confirmed: <why>"``.
+        """
+        self._stepping = False  # late Commands of the run are no reason to fail the stop
+        pacing = WirePacing.REAL_TIME if self.pacing.realtime else WirePacing.LOCKSTEP
+        stop = Reset(self.codec.x0, self.codec.l0, self.pacing.watchdog_us, int(pacing))
+        try:
+            ack = self._acked(stop, "the stop frame (reset)")
+            if ack.status == STATUS_STALE:
+                self.stream.send(HelloRequest(), self._next_seq())
+                ack = self._acked(stop, "the stop frame (reset)")
+        except TransportError as exc:
+            return f"not confirmed: {exc}"
+        return "confirmed" if ack.status == 0 else \
+            f"not confirmed: the board answered status 0x{ack.status:02x}"
+
     def close(self) -> None:
         """Update the byte counts and close the link."""
         self.sync_stats()
@@ -356,6 +433,7 @@ class SerialController:
         if ack.status != 0:
             raise ConfigError(f"the board refused the reset: status 0x{ack.status:02x}")
         self.codec.reset(x0, l0)
+        self._stepping = True
         self.k = 0
         self.sent_times.clear()
         self._u = np.zeros(2)
@@ -391,6 +469,9 @@ class SerialController:
         ------
         TransportError
             If no command comes within the pacing's retries (lockstep), or the link fails.
+        StaleFrameError
+            If the board answered this measurement as stale, or stepped on one this run did
+            not send.
         """
         cmd0 = self._cmd
         if cmd0 is not None and cmd0.faults & FAULT_LINK_WATCHDOG:
@@ -432,6 +513,11 @@ class SerialController:
         received = time.perf_counter()
         cmd = reply.message
         assert isinstance(cmd, Command)
+        if cmd.status == STATUS_STALE:
+            raise StaleFrameError(
+                f"the board answered measurement {seq} (sample {k}) as stale: it had taken a "
+                f"newer frame, replayed or from another host, and its controller no longer "
+                f"follows this run")
         pacing.answered(k, received)
         self.stats.latency.add(received - sent)
         self.commands.append((k, sent, received, cmd))
