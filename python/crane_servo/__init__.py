@@ -6,7 +6,7 @@ the nonlinear crane (:mod:`crane_servo.sim.plant`) and reproduce the paper's exp
 (:mod:`crane_servo.experiments.closed_loop`).
 """
 
-from .controller.config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
+from .types.config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
 from .errors import ConfigError, CraneServoError, DesignError, LibraryError
 
 #: The package version.

@@ -9,7 +9,7 @@
  * quantisation and noise), operation for operation, built with -ffp-contract=off and the same
  * libm, so each row is bit-identical to crane_servo.experiments.paper.run_scenario
  * (tests/python/test_batch_plant.py). Host only; nothing is allocated: all arrays are the
- * caller's. Python: crane_servo.sim.batch.
+ * caller's. Python: crane_servo.experiments.batch.
  *
  * The part between the cffi markers is plain declarations (cffi reads it).
  */
@@ -31,7 +31,7 @@ extern "C" {
 
 /* cffi:begin */
 /* One scenario's plant. The constants are computed by the caller exactly as
- * crane_servo.sim.dynamics / friction / plant compute them (crane_servo.sim.batch does). */
+ * crane_servo.sim.dynamics / friction / plant compute them (crane_servo.experiments.batch does). */
 typedef struct cs_sim_plant {
     double g, jx, jl_eff, kx, kl, bx, bl, mcx, mcl;  /* eqs (6)-(8); b* = 0 without damping */
     double u_max;                 /* saturation limit [V] */
@@ -79,7 +79,7 @@ typedef struct cs_sim_state {
     double acc[6];                /* running maxima of the current trip (see cs_sim_metrics) */
 } cs_sim_state;
 
-/* The figures of one trip, from which crane_servo.sim.batch builds TripMetrics. */
+/* The figures of one trip, from which crane_servo.experiments.batch builds TripMetrics. */
 typedef struct cs_sim_metrics {
     double max_abs_theta_motion;  /* max |theta| over j < n_final [rad] */
     double max_abs_theta_corr;    /* max |theta| over j >= n_final [rad] */

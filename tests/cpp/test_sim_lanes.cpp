@@ -15,7 +15,7 @@ namespace {
 using crane_servo_sim::kLanes;
 using crane_servo_sim::Plant;
 
-// The paper crane's plant struct (what crane_servo.sim.batch.plant_struct_values gives for
+// The paper crane's plant struct (what crane_servo.experiments.batch.plant_struct_values gives for
 // Table I at Ts = 10 ms), stick-slip friction.
 cs_sim_plant paper_plant()
 {

@@ -117,7 +117,7 @@ def test_shaper_refuses_a_mode_faster_than_the_sampling():
 
 
 def test_rope_following_zv_on_the_crane_leaves_less_swing_than_the_paper(gains):
-    from crane_servo.controller.registry import build_controller
+    from crane_servo.experiments.registry import build_controller
     from crane_servo.experiments.compare_controllers import run_controller
     from crane_servo.experiments.paper import Scenario
     from crane_servo.model.trips import paper_trips

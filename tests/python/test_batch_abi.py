@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from crane_servo.controller.binding import LibraryController, load
-from crane_servo.controller.config import HoistZone, Status
+from crane_servo.types.config import HoistZone, Status
 
 
 def test_batch_step_equals_single_steps(gains) -> None:

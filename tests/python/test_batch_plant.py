@@ -1,4 +1,4 @@
-"""The compiled batch plant and closed loop (crane_servo.sim.batch) against the readable
+"""The compiled batch plant and closed loop (crane_servo.experiments.batch) against the readable
 reference path (CranePlant, run_scenario): bit for bit, row by row and scenario by scenario."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import pytest
 from crane_servo.errors import ConfigError
 from crane_servo.experiments.paper import Scenario, run_scenario
 from crane_servo.model.params import paper_crane
-from crane_servo.sim.batch import (compiled_step, load_sim, numpy_standard_normal,
-                                   pairwise_sum, run_batch)
+from crane_servo.experiments.batch import (compiled_step, load_sim, numpy_standard_normal,
+                                           pairwise_sum, run_batch)
 from crane_servo.sim.options import PlantOptions
 from crane_servo.sim.plant import CranePlant, PlantError
 

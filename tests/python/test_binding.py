@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from crane_servo.controller.binding import LibraryController, header_path, library_path, version
-from crane_servo.controller.config import CorrectionMode, Fault, HoistZone, Status
+from crane_servo.types.config import CorrectionMode, Fault, HoistZone, Status
 from crane_servo.errors import LibraryError
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from crane_servo.controller.binding import LibraryController
-from crane_servo.controller.config import HoistZone, Status
+from crane_servo.types.config import HoistZone, Status
 from crane_servo.controller.twin import TwinController
 from crane_servo.experiments.closed_loop import run_loop
 from crane_servo.experiments.trace import SIGNAL_COLUMNS, TRACE_COLUMNS, Trace, TraceError

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from crane_servo.controller.binding import LibraryController, header_path, library_path
-from crane_servo.controller.config import ControllerConfig
+from crane_servo.types.config import ControllerConfig
 from crane_servo.design.codegen import render_header, write_header
 
 PROGRAM = r"""

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from crane_servo.cli import main
-from crane_servo.controller.registry import CONTROLLERS, backends, build_controller
+from crane_servo.experiments.registry import CONTROLLERS, backends, build_controller
 from crane_servo.errors import ConfigError
 from crane_servo.experiments.controller_metrics import swing_metrics
 from crane_servo.experiments.trace import SIGNAL_COLUMNS, TRACE_COLUMNS, Trace

@@ -21,8 +21,8 @@ import pytest
 import scipy.linalg
 
 from crane_servo.controller.binding import LibraryController
-from crane_servo.controller.config import ControllerConfig
-from crane_servo.controller.twin import validate_config
+from crane_servo.types.config import ControllerConfig
+from crane_servo.types.config_rules import validate_config
 from crane_servo.design.gains import DesignSettings, design, discretize_axis, predictor_kalman_gain
 from crane_servo.errors import ConfigError, DesignError, LibraryError
 from crane_servo.model.params import paper_crane

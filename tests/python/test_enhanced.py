@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from crane_servo.controller.config import (ControllerConfig, ControllerMode, CorrectionMode,
-                                           EnhancedConfig)
+from crane_servo.types.config import (ControllerConfig, ControllerMode, CorrectionMode,
+                                      EnhancedConfig)
 from crane_servo.controller.twin import TwinController
 from crane_servo.design.enhanced import EnhancedSettings, enhance
 from crane_servo.errors import ConfigError, DesignError, LibraryError

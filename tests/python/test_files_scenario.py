@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import tomli_w
 
-from crane_servo.controller.config import CorrectionMode, HoistZone
+from crane_servo.types.config import CorrectionMode, HoistZone
 from crane_servo.files import (ExcitationMove, FileError, ServoMove, load_crane, load_scenario,
                                write_scenario)
 from crane_servo.model.trips import paper_trips

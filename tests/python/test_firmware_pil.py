@@ -283,7 +283,7 @@ def test_pil_command_reports_max_du(capsys, monkeypatch):
     """`crane-servo pil` builds (or finds) the image of its own design and compares it with
     the host library configured as the image says: bit for bit."""
     from crane_servo.cli import main
-    from crane_servo.controller.config_hash import config_hash
+    from crane_servo.types.config_hash import config_hash
 
     monkeypatch.setenv("CRANE_SERVO_SOURCE", str(REPO))
     root = BUILD_ROOT / "pytest-pil"

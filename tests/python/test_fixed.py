@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from crane_servo.controller import binding
-from crane_servo.controller.config import CorrectionMode, Flag
+from crane_servo.types.config import CorrectionMode, Flag
 from crane_servo.experiments import parity
 from crane_servo.errors import LibraryError
 from crane_servo.experiments.paper import paper_experiment
 from pathlib import Path
 
 from crane_servo.design.fixed_formats import (DEFAULT_HEADER, FIXED_VS_DOUBLE_BOUND_V, derive_formats,
-                                       render_formats_header)
+                                              render_formats_header)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -82,7 +82,7 @@ def test_formats_header_is_up_to_date(gains, double_runs):
     text = render_formats_header(derive_formats(gains, double_runs))
     assert (REPO / DEFAULT_HEADER).read_text() == text, (
         "include/crane_servo/fixed_formats_paper.hpp is stale: run "
-        "`python -m crane_servo.design.fixed_formats`")
+        "`python -m crane_servo.experiments.paper_formats`")
 
 
 def test_checked_in_formats_cover_the_signals_of_the_runs_with_margin(double_runs):

@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from crane_servo.controller import binding
-from crane_servo.controller.config import ControllerConfig, CorrectionMode, Flag, HoistZone, Status
+from crane_servo.types.config import ControllerConfig, CorrectionMode, Flag, HoistZone, Status
 from crane_servo.design.fixed_formats import FIXED_VS_DOUBLE_BOUND_V, realistic_extremes
 from crane_servo.design.gains import DesignSettings, Gains
 

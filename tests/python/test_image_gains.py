@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from crane_servo.controller.config_hash import config_hash
+from crane_servo.types.config_hash import config_hash
 from crane_servo.errors import ConfigError, CraneServoError
 from crane_servo.experiments.hil import run_hil
 from crane_servo.experiments.paper import paper_scenarios

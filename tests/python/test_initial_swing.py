@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from crane_servo.controller.config import CorrectionMode
+from crane_servo.types.config import CorrectionMode
 from crane_servo.experiments.paper import Run, Scenario, run_scenario
 from crane_servo.model.trips import paper_trips
 

@@ -12,7 +12,7 @@ import math
 
 import pytest
 
-from crane_servo.controller.config import ControllerConfig
+from crane_servo.types.config import ControllerConfig
 from crane_servo.design.gains import design
 from crane_servo.errors import ConfigError
 from crane_servo.model.params import (AxisParams, CraneParams, Trajectories, TripTiming, load_json,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crane_servo.controller.config import CorrectionMode, Fault, Flag, Phase, Status
+from crane_servo.types.config import CorrectionMode, Fault, Flag, Phase, Status
 from crane_servo.controller.twin import SIGNAL_NAMES
 from crane_servo.design.fixed_formats import FIXED_VS_DOUBLE_BOUND_V
 from crane_servo.experiments.parity import (INT_SIGNALS, full_script, replay, replay_signals,

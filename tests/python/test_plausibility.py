@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from crane_servo.controller.binding import LibraryController
-from crane_servo.controller.config import TRAVEL_LIMIT_M, Fault, Status
+from crane_servo.types.config import TRAVEL_LIMIT_M, Fault, Status
 from crane_servo.controller.twin import TwinController
 from crane_servo.errors import CraneServoError
 

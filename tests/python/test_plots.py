@@ -16,7 +16,7 @@ except ImportError as exc:  # pragma: no cover
     raise ImportError("matplotlib is not installed: `make install` puts it into .venv "
                       "(pyproject.toml dependencies)") from exc
 
-from crane_servo.controller.config import HoistZone  # noqa: E402
+from crane_servo.types.config import HoistZone  # noqa: E402
 from crane_servo.design.gains import Gains, design  # noqa: E402
 from crane_servo.experiments.metrics import trip_metrics  # noqa: E402
 from crane_servo.experiments.paper import Run, Scenario  # noqa: E402

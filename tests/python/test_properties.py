@@ -18,7 +18,7 @@ import numpy as np
 from hypothesis import given, strategies as st
 
 from crane_servo.controller.binding import LibraryController
-from crane_servo.controller.config import ControllerConfig, Status
+from crane_servo.types.config import ControllerConfig, Status
 from crane_servo.controller.twin import TwinController
 from crane_servo.design.gains import DesignSettings, design
 from crane_servo.errors import CraneServoError

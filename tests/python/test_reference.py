@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 from scipy.signal import place_poles
 
-from crane_servo.controller.config import (AxisConfig, ControllerConfig, CorrectionMode, Fault,
-                                          Flag, HoistZone, Phase, Status)
+from crane_servo.types.config import (AxisConfig, ControllerConfig, CorrectionMode, Fault,
+                                      Flag, HoistZone, Phase, Status)
 from crane_servo.errors import ConfigError, CraneServoError
 from crane_servo.controller.twin import (SIGNAL_NAMES, LspbPlan, TwinController, ceil_tol,
-                                   plan_lspb, validate_config)
+                                         plan_lspb)
+from crane_servo.types.config_rules import validate_config
 
 TS = 0.01
 X0, L0 = 0.05, 0.25          # Table III start

@@ -19,7 +19,7 @@ from crane_servo.experiments.compare import compare_traces
 from crane_servo.experiments.paper import paper_scenarios, run_scenario
 from crane_servo.experiments.trace import TRACE_COLUMNS
 from crane_servo.links.rtdac.backends import MemoryBackend, UdpBackend
-from crane_servo.links.rtdac.loop import run_rtdac
+from crane_servo.experiments.rtdac_run import run_rtdac
 from crane_servo.links.rtdac.profile import default_profile
 from crane_servo.links.rtdac.sim_board import BoardFaults, UdpBoardServer, paper_board
 from crane_servo.sim.options import PlantOptions

@@ -22,7 +22,7 @@ from crane_servo.experiments.paper import paper_scenarios
 from crane_servo.links.rtdac.backends import SEQ, MemoryBackend, UdpBackend
 from crane_servo.links.rtdac.bench import _port_line
 from crane_servo.links.rtdac.codec import FRAME_BYTES, READ_REQUEST, encode_write
-from crane_servo.links.rtdac.loop import run_rtdac
+from crane_servo.experiments.rtdac_run import run_rtdac
 from crane_servo.links.rtdac.profile import default_profile
 from crane_servo.links.rtdac.sim_board import UdpBoardServer, paper_board
 

@@ -232,7 +232,7 @@ def test_a_signal_while_connecting_is_held_then_stops_the_run_before_any_sample(
     from crane_servo.design.gains import design
     from crane_servo.experiments.paper import paper_scenarios
     from crane_servo.links.rtdac.backends import MemoryBackend
-    from crane_servo.links.rtdac.loop import run_rtdac
+    from crane_servo.experiments.rtdac_run import run_rtdac
 
     board, handle = _signalling_board(lambda n, d: n == 1)  # connect's first read
     result = run_rtdac(design(), paper_scenarios()[0], MemoryBackend(handle), PROFILE,
@@ -245,7 +245,7 @@ def test_a_signal_while_the_stop_frame_is_written_waits_for_its_read_back() -> N
     from crane_servo.design.gains import design
     from crane_servo.experiments.paper import paper_scenarios
     from crane_servo.links.rtdac.backends import MemoryBackend
-    from crane_servo.links.rtdac.loop import run_rtdac
+    from crane_servo.experiments.rtdac_run import run_rtdac
 
     writes = {"n": 0}
 

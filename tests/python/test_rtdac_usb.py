@@ -13,7 +13,7 @@ from crane_servo.errors import TransportError
 from crane_servo.experiments.paper import paper_scenarios
 from crane_servo.links.rtdac.backends import SEQ, UsbBackend, list_candidates
 from crane_servo.links.rtdac.codec import FRAME_BYTES, READ_REQUEST, decode_write
-from crane_servo.links.rtdac.loop import run_rtdac
+from crane_servo.experiments.rtdac_run import run_rtdac
 from crane_servo.links.rtdac.profile import default_profile
 from crane_servo.links.rtdac.sim_board import paper_board
 

@@ -9,8 +9,8 @@ import re
 from pathlib import Path
 
 from crane_servo.cli import main
-from crane_servo.controller.config import ControllerConfig
-from crane_servo.controller.config_hash import config_hash
+from crane_servo.types.config import ControllerConfig
+from crane_servo.types.config_hash import config_hash
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -11,7 +11,7 @@ import pytest
 
 from crane_servo.cli import main
 from crane_servo.model.trips import Trip
-from crane_servo.controller.config import HoistZone
+from crane_servo.types.config import HoistZone
 from crane_servo.target import replay_format
 
 

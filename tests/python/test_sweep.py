@@ -17,7 +17,7 @@ from crane_servo.experiments.paper import Scenario, run_scenario
 from crane_servo.experiments.sweep.runner import METRICS, read_results, run_sweep
 from crane_servo.experiments.sweep.sampling import sample_table, scenario_for, scenario_seed
 from crane_servo.experiments.sweep.spec import load_spec, parse_spec
-from crane_servo.controller.config import CorrectionMode
+from crane_servo.types.config import CorrectionMode
 
 ROOT = Path(__file__).resolve().parents[2]
 

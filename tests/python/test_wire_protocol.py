@@ -166,7 +166,7 @@ def test_the_enhanced_mode_and_its_gains_are_hashed_the_papers_mode_as_before() 
     """A board built for the paper's law must not pass for one built for the enhanced mode."""
     import dataclasses
 
-    from crane_servo.controller.config import ControllerMode
+    from crane_servo.types.config import ControllerMode
 
     config = default_config()
     stray = config.replace(enhanced=dataclasses.replace(config.enhanced, k_angle=1.0))

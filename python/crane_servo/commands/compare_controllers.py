@@ -17,13 +17,13 @@ def _names(text: str) -> list[str]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..controller.config import CorrectionMode
-    from ..controller.registry import CONTROLLERS
+    from ..types.config import CorrectionMode
+    from ..experiments.registry import CONTROLLERS
     from ..design.gains import design
     from ..errors import ConfigError
     from ..experiments.compare_controllers import (compare_controllers, format_table,
-                                                    summary_rows, sweep_pass_rates,
-                                                    write_comparison)
+                                                   summary_rows, sweep_pass_rates,
+                                                   write_comparison)
     from ..experiments.paper import Scenario
     from ..experiments.report import staged_folder
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 from ..errors import CraneServoError
 
 if TYPE_CHECKING:
-    from ..controller.config import ControllerConfig
+    from ..types.config import ControllerConfig
     from ..design.gains import Gains
 
 __all__ = ["firmware_gains", "register"]
@@ -98,7 +98,7 @@ def firmware_gains(crane: str | None) -> tuple["Gains", "ControllerConfig"]:
 
 
 def _build_image(args: argparse.Namespace) -> int:
-    from ..controller.config_hash import config_hash
+    from ..types.config_hash import config_hash
     from ..experiments.hil import TARGETS
     from ..target.image_gains import image_for
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from .progress import Progress
 
 if TYPE_CHECKING:
-    from ..controller.config import ControllerConfig
+    from ..types.config import ControllerConfig
     from ..experiments.hil import HilResult
     from ..links.stop_signals import SignalGuard
 

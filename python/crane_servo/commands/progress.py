@@ -32,8 +32,8 @@ class Progress:
 
 
 def add_controller_argument(parser: argparse.ArgumentParser) -> None:
-    """Add ``--controller NAME`` (:data:`~crane_servo.controller.registry.CONTROLLERS`)."""
-    from ..controller.registry import CONTROLLERS
+    """Add ``--controller NAME`` (:data:`~crane_servo.experiments.registry.CONTROLLERS`)."""
+    from ..experiments.registry import CONTROLLERS
 
     parser.add_argument("--controller", choices=CONTROLLERS, default="paper",
                         help="the controller: the paper's (default), its enhanced mode, or a "

@@ -72,7 +72,7 @@ def _probe(args: argparse.Namespace, profile) -> int:  # noqa: ANN001
     """Identify the board and print the counters a few times; the motors stay at 0."""
     import time
 
-    from ..links.rtdac.loop import BoardSession
+    from ..experiments.rtdac_run import BoardSession
     from ..model.params import paper_trajectories
 
     t = paper_trajectories()
@@ -98,7 +98,7 @@ def _probe(args: argparse.Namespace, profile) -> int:  # noqa: ANN001
 def _bench(args: argparse.Namespace, profile, gains) -> int:  # noqa: ANN001
     from ..links.rtdac.backends import UdpBackend
     from ..links.rtdac.bench import board_process, codec_rates, udp_exchange
-    from ..links.rtdac.loop import run_rtdac
+    from ..experiments.rtdac_run import run_rtdac
 
     rates = codec_rates(profile)
     print(f"codec: {rates['parse_per_s']:,.0f} read frames parsed/s, "
@@ -123,7 +123,7 @@ def _bench(args: argparse.Namespace, profile, gains) -> int:  # noqa: ANN001
           f"{'completed' if result.completed else result.stopped}")
     if args.out:
         from ..experiments.report import staged_folder
-        from ..links.rtdac.report import write_rtdac_outputs
+        from ..experiments.rtdac_report import write_rtdac_outputs
         with staged_folder(args.out) as stage:
             write_rtdac_outputs(result, gains, profile, stage)
         print(f"wrote {args.out}/ (the real-time run)")
@@ -142,8 +142,8 @@ def _run(args: argparse.Namespace) -> int:
     gains = design()
     if args.bench:
         return _bench(args, profile, gains)
-    from ..links.rtdac.loop import run_rtdac
-    from ..links.rtdac.report import rtdac_lines, write_rtdac_outputs
+    from ..experiments.rtdac_run import run_rtdac
+    from ..experiments.rtdac_report import rtdac_lines, write_rtdac_outputs
     from ..links.stop_signals import SignalGuard
 
     scenario = _scenario(args, gains)

@@ -1,5 +1,5 @@
 """The controller: its configuration, the C++ library through cffi, and the Python twin."""
 
-from .config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
+from ..types.config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
 
 __all__ = ["AxisConfig", "ControllerConfig", "Fault", "Flag", "HoistZone", "Phase", "Status"]

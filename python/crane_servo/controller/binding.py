@@ -19,7 +19,7 @@ from typing import Any, Literal
 import cffi
 import numpy as np
 
-from .config import AxisConfig, ControllerConfig, HoistZone, Status
+from ..types.config import AxisConfig, ControllerConfig, HoistZone, Status
 from ..errors import ConfigError, CraneServoError, LibraryError
 from ..validation import PLAIN_FLOATS, integer, real
 

@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from ..controller.config import (
+from ..types.config import (
     AxisConfig,
     ControllerConfig,
     ControllerMode,
     CorrectionMode,
     EnhancedConfig,
 )
-from ..controller.config_hash import config_hash
+from ..types.config_hash import config_hash
 from ..errors import DesignError
 from .gains import Gains
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ..controller.config import ControllerMode, CorrectionMode, EnhancedConfig
+from ..types.config import ControllerMode, CorrectionMode, EnhancedConfig
 from ..errors import ConfigError, DesignError
 from ..validation import positive
 from .gains import AxisGains, Gains, predictor_kalman_gain

@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from ..controller.config import AxisConfig, ControllerConfig
+from ..types.config import AxisConfig, ControllerConfig
 from ..errors import ConfigError, DesignError
 from ..validation import finite, flag, positive
 from ..model.params import AxisParams, AxisTrajectory, CraneParams, Trajectories, paper_crane, \
@@ -461,7 +461,7 @@ def _design(crane: CraneParams, trajectories: Trajectories,
         travel=_axis_config(travel, crane.travel, trajectories.travel, crane.u_max),
         hoist=_axis_config(hoist, crane.hoist, trajectories.hoist, crane.u_max),
     )
-    from ..controller.twin import validate_config  # the controller's own rules
+    from ..types.config_rules import validate_config  # the controller's own rules
     try:
         validate_config(config)
     except ConfigError as exc:

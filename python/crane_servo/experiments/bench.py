@@ -14,7 +14,7 @@ import time
 from functools import partial
 from typing import Callable, Sequence
 
-from ..controller.config import ControllerConfig
+from ..types.config import ControllerConfig
 from ..design.gains import Gains, design
 from .closed_loop import run_loop
 from .paper import paper_experiment, paper_scenarios

@@ -32,7 +32,7 @@ from typing import Any, Callable, Literal, Mapping, Protocol, Sequence
 
 import numpy as np
 
-from ..controller.config import ControllerConfig, HoistZone, Status
+from ..types.config import ControllerConfig, HoistZone, Status
 from ..errors import ConfigError
 from ..model.trips import Trip
 from .metrics import TripMetrics, trip_metrics

@@ -1,7 +1,7 @@
 """Every controller through the same trips on the same simulated crane, side by side.
 
 :func:`compare_controllers` runs each controller of
-:data:`crane_servo.controller.registry.CONTROLLERS` (or a chosen few) through the paper's
+:data:`crane_servo.experiments.registry.CONTROLLERS` (or a chosen few) through the paper's
 trips (or fewer) on one :class:`~crane_servo.sim.plant.CranePlant` setting, with the same
 encoders, voltage limit and Ts, and computes the same figures for all of them
 (:mod:`~crane_servo.experiments.metrics` and
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..controller.config import CorrectionMode
-from ..controller.registry import CONTROLLERS, DOUBLE_ONLY, backends
+from ..types.config import CorrectionMode
+from .registry import CONTROLLERS, DOUBLE_ONLY, backends
 from ..design.gains import Gains
 from ..errors import ConfigError, CraneServoError
 from ..files.writers import summary_text
@@ -46,7 +46,7 @@ class ControllerRun:
     Attributes
     ----------
     name : str
-        Controller name (:data:`~crane_servo.controller.registry.CONTROLLERS`).
+        Controller name (:data:`~crane_servo.experiments.registry.CONTROLLERS`).
     backend, scalar : str
         What ran it.
     trace : Trace
@@ -80,7 +80,7 @@ def run_controller(name: str, gains: Gains, scenario: Scenario, backend: str = "
     """Run controller ``name`` through ``trips`` on the scenario's simulated crane.
 
     A controller that does not run on ``backend`` runs on the Python backend, one built in
-    double only (:data:`~crane_servo.controller.registry.DOUBLE_ONLY`) in double (the run says
+    double only (:data:`~crane_servo.experiments.registry.DOUBLE_ONLY`) in double (the run says
     which).
     """
     if backend not in backends(name):

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
 import numpy as np
 
 from ..controller.binding import LibraryController
-from ..controller.config import ControllerConfig, HoistZone, Status
+from ..types.config import ControllerConfig, HoistZone, Status
 from ..design.gains import Gains
 from ..errors import ConfigError, TransportError
 from ..files.writers import summary_text

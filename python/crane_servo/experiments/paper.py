@@ -20,8 +20,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..controller.config import ControllerConfig, CorrectionMode
-from ..controller.registry import build_controller, controller_config
+from ..types.config import ControllerConfig, CorrectionMode
+from .registry import build_controller, controller_config
 from ..design.gains import Gains
 from ..errors import ConfigError
 from ..model.params import CraneParams
@@ -105,7 +105,7 @@ class Scenario:
 class Run:
     """Result of one scenario.
 
-    ``controller`` names the law that ran (:data:`~crane_servo.controller.registry.CONTROLLERS`)
+    ``controller`` names the law that ran (:data:`~crane_servo.experiments.registry.CONTROLLERS`)
     and ``config`` is its configuration (None for a baseline, whose law no gains header holds;
     left None by a runner of the paper's law, it is the scenario's: :meth:`ran_config`).
     """
@@ -149,7 +149,7 @@ def run_scenario(gains: Gains, scenario: Scenario, backend: Backend = "library",
     progress : callable, optional
         Called as ``progress(name, samples_done, samples_total)`` now and then.
     controller : str
-        A name of :data:`~crane_servo.controller.registry.CONTROLLERS` (default: the paper's
+        A name of :data:`~crane_servo.experiments.registry.CONTROLLERS` (default: the paper's
         controller with the scenario's swing gain and correction).
     trips : sequence of Trip, optional
         The moves instead of the scenario's (e.g. the first of its trips).

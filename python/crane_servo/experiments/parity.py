@@ -12,7 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..controller.config import ControllerConfig, CorrectionMode
+from ..types.config import ControllerConfig, CorrectionMode
 from ..design.gains import Gains
 from .closed_loop import Backend, make_controller
 from .paper import Scenario, run_scenario
@@ -241,7 +241,7 @@ def replay_signals(config: ControllerConfig, events: Sequence[Event],
     dict
         ``{name: (n_steps,) array}`` for ``"status"`` and every signal name.
     """
-    from ..controller.config import Status
+    from ..types.config import Status
     from ..controller.twin import SIGNAL_NAMES
 
     controller = make_controller(config, backend, scalar)

@@ -10,8 +10,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from ..controller.config import ControllerMode, CorrectionMode
-from ..controller.config_hash import config_hash
+from ..types.config import ControllerMode, CorrectionMode
+from ..types.config_hash import config_hash
 from ..design.codegen import write_gains_files
 from ..design.gains import Gains
 from ..files.writers import summary_text

@@ -28,7 +28,7 @@ from ..model.params import CraneParams
 from ..model.trips import Trip
 from ..sim.plant import CranePlant
 from .acceptance import check_run
-from ..controller.registry import build_controller, controller_config
+from .registry import build_controller, controller_config
 from .closed_loop import Backend, Controller, ProgressFn
 from .metrics import TripMetrics, trip_metrics
 from .paper import Run, Scenario
@@ -254,7 +254,7 @@ def run_files(crane: CraneFile, scenario: ScenarioFile, backend: Backend = "libr
     gains : Gains, optional
         A design to use instead of designing from ``crane`` (it must be ``crane``'s).
     controller : str
-        A name of :data:`~crane_servo.controller.registry.CONTROLLERS`: the paper's controller
+        A name of :data:`~crane_servo.experiments.registry.CONTROLLERS`: the paper's controller
         (default; each run's swing gain and correction), its enhanced mode, or a baseline.
 
     Returns

@@ -18,7 +18,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from ..controller.config import TRAVEL_LIMIT_M
+from ..types.config import TRAVEL_LIMIT_M
 from ..errors import ConfigError
 
 __all__ = ["FileError", "MAX_DOCUMENT_BYTES", "MAX_TABLE_BYTES", "MAX_DEPTH", "read_bytes",

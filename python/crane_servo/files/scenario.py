@@ -21,7 +21,7 @@ from typing import Any, Literal, Union
 
 import numpy as np
 
-from ..controller.config import CorrectionMode, HoistZone
+from ..types.config import CorrectionMode, HoistZone
 from ..errors import ConfigError
 from ..model.params import CraneParams
 from ..model.trips import Trip

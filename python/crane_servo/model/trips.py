@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..controller.config import HoistZone
+from ..types.config import HoistZone
 from .params import Trajectories, paper_trajectories
 
 __all__ = ["Trip", "paper_trips"]

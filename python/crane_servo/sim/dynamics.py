@@ -85,7 +85,7 @@ class CraneDynamics:
         self.params = params
         self.damping = damping
         #: The floats the right-hand side computes with (the compiled batch plant,
-        #: :mod:`crane_servo.sim.batch`, takes these very values).
+        #: :mod:`crane_servo.experiments.batch`, takes these very values).
         self.constants = {"g": g, "jx": jx, "jl_eff": jl_eff, "kx": kx, "kl": kl, "bx": bx,
                           "bl": bl, "mcx": mcx, "mcl": mcl}
 

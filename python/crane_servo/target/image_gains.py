@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from ..controller.config import ControllerConfig
-from ..controller.config_hash import config_hash
+from ..types.config import ControllerConfig
+from ..types.config_hash import config_hash
 from ..design.codegen import DEFAULT_HEADER_NAME, GAINS_JSON, write_gains_files
 from ..design.gains import Gains
 from ..errors import CraneServoError

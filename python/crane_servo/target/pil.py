@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..controller.config import ControllerConfig
+from ..types.config import ControllerConfig
 from ..design.fixed_formats import FIXED_VS_DOUBLE_BOUND_V
 from ..errors import CraneServoError
 from .images import Image
@@ -66,7 +66,7 @@ def default_config() -> ControllerConfig:
     kernel), so an image is compared with its own ``gains.json``
     (:func:`~crane_servo.target.image_gains.image_config`), never with this.
     """
-    from ..controller.config import CorrectionMode
+    from ..types.config import CorrectionMode
     from ..design.gains import design
     return design().config.replace(correction=CorrectionMode.PAPER)
 

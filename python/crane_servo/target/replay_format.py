@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..controller.config import HoistZone
+from ..types.config import HoistZone
 from ..errors import CraneServoError
 from ..model.trips import Trip
 

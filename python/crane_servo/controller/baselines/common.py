@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from ...errors import CraneServoError
-from ..config import (TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase,
-                      Status)
+from ...types.config import (TRAVEL_LIMIT_M, AxisConfig, ControllerConfig, Fault, Flag,
+                             HoistZone, Phase, Status)
 from ..twin import FRICTION_DEADBAND, SIGNAL_NAMES
 
 __all__ = ["signals_dict", "measurement_faults", "MovingController", "PaperAxis", "state_flags"]

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from ..config import ControllerConfig, Fault, Status
+from ...types.config import ControllerConfig, Fault, Status
 from ...design.gains import predictor_kalman_gain
 from ...errors import ConfigError, DesignError
 from .common import MovingController, PaperAxis, measurement_faults, signals_dict, state_flags

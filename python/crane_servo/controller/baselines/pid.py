@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import AxisConfig, ControllerConfig, Fault, Status
+from ...types.config import AxisConfig, ControllerConfig, Fault, Status
 from ...errors import ConfigError
 from .common import MovingController, measurement_faults, signals_dict, state_flags
 from .reference import MoveReference

@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import ControllerConfig, HoistZone, Phase
+from ...types.config import ControllerConfig, HoistZone, Phase
 from ..twin import LspbPlan, ReferenceSample, plan_lspb
 from ...errors import ConfigError
 

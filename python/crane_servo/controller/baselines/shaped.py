@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import ControllerConfig, Status
+from ...types.config import ControllerConfig, Status
 from ..twin import ReferenceSample, TwinController
 from ...errors import ConfigError
 from .common import MovingController

@@ -3,7 +3,7 @@
 One *scenario-step* is one controller step plus one plant sample. Measured, on the same
 scenarios (the paper's four trips, stick-slip plant, encoder noise):
 
-- the compiled batch kernel in one plain process (:func:`crane_servo.sim.batch.run_batch`);
+- the compiled batch kernel in one plain process (:func:`crane_servo.experiments.batch.run_batch`);
 - the same chunks on a Dask ``LocalCluster`` of 1 worker (its overhead against that process)
   and of ``workers`` workers (:func:`_throughput`);
 - today's per-sample Python loop (:func:`crane_servo.experiments.paper.run_scenario`);
@@ -49,7 +49,7 @@ def bench_scenarios(n: int, offset: int = 0) -> list[Scenario]:
 def _bench_chunk(start: int, stop: int) -> tuple[float, float]:
     """A Dask task: run scenarios ``start..stop-1`` of :func:`bench_scenarios`; its wall and
     CPU seconds (its own thread's: a worker's other threads are Dask's)."""
-    from ...sim.batch import run_batch
+    from ..batch import run_batch
     from .runner import _gains
 
     gains = _gains()
@@ -248,7 +248,7 @@ def run_bench(gains: Gains, scenarios: int = 2000, chunk: int = 125, workers: in
     print_line : callable
         Where the lines go.
     """
-    from ...sim.batch import run_batch
+    from ..batch import run_batch
 
     out: dict[str, Any] = {"scenarios": scenarios, "chunk": chunk}
     load0 = os.getloadavg()[0]

@@ -2,7 +2,7 @@
 
 A chunk ``[start, stop)`` of scenario indices is one task (:func:`run_chunk`): it rebuilds
 the samples from the spec alone, runs the chunk in the compiled batch kernel
-(:func:`crane_servo.sim.batch.run_batch`) and returns one row per scenario (parameters,
+(:func:`crane_servo.experiments.batch.run_batch`) and returns one row per scenario (parameters,
 worst-over-trips metrics, the acceptance criteria, a score). :func:`run_sweep` hands the
 chunks that are not on disk yet to a Dask ``LocalCluster`` (processes on the loopback, one per
 core by default, TLS), to an existing cluster given its scheduler address (:mod:`.cluster`),
@@ -70,7 +70,7 @@ def run_chunk(spec_text: str, start: int, stop: int) -> dict[str, list[Any]]:
         ``score`` (the largest worst-value / limit over the applicable criteria: > 1 fails),
         ``seconds`` (this chunk's wall time, the same on every row of it).
     """
-    from ...sim.batch import run_batch
+    from ..batch import run_batch
 
     t0 = time.perf_counter()
     spec, table = _samples(spec_text)

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ...controller.config import CorrectionMode, HoistZone
+from ...types.config import CorrectionMode, HoistZone
 from ...design.gains import Gains
 from ...model.trips import Trip
 from ...sim.options import PlantOptions

@@ -3,5 +3,5 @@
 :mod:`~.codec` (the 504-byte frames), :mod:`~.profile` (how a crane is wired to the board,
 ``profiles/inteco_2d.toml``), :mod:`~.backends` (usb / udp / memory behind one interface),
 :mod:`~.sim_board` (the simulated board with the nonlinear crane, served over UDP),
-:mod:`~.loop` (the PC control loop with its safe stop). Guide: ``docs/guides/rtdac.md``.
+the PC control loop is :mod:`crane_servo.experiments.rtdac_run`. Guide: ``docs/guides/rtdac.md``.
 """

@@ -2,7 +2,7 @@
 the configuration hash, implemented from the same specification as the firmware's
 ``include/crane_servo/wire/``."""
 
-from ...controller.config_hash import config_bytes, config_hash
+from ...types.config_hash import config_bytes, config_hash
 from .protocol import (
     MAX_ENCODED_FRAME,
     MAX_PAYLOAD,

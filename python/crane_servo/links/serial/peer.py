@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 
 from ...controller.binding import LibraryController
-from ...controller.config import ControllerConfig, HoistZone
+from ...types.config import ControllerConfig, HoistZone
 from ...errors import LibraryError
 from ...sim.encoders import Encoders
-from ...controller.config_hash import config_hash
+from ...types.config_hash import config_hash
 from .protocol import (ACK_BAD_ARGUMENT, PROTOCOL_VERSION, STATUS_STALE, TELEMETRY_REQUESTED,
                        Ack, Command, FrameReader, HelloReply, HelloRequest, Measurement,
                        Message, Reset, Scalar, StartMove, Telemetry, TelemetryRequest,

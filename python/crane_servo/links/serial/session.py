@@ -32,11 +32,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ...controller.config import ControllerConfig, HoistZone, Status
+from ...types.config import ControllerConfig, HoistZone, Status
 from ...controller.twin import SIGNAL_NAMES
 from ...errors import ConfigError, TransportError
 from ...sim.encoders import Encoders
-from ...controller.config_hash import config_hash
+from ...types.config_hash import config_hash
 from .pacing import LatencyStats, Lockstep, Pacing, RealTime
 from .seq_order import seq_newer
 from .protocol import (ACK_LINK_FAULT, FAULT_LINK_WATCHDOG, PROTOCOL_VERSION, STATUS_STALE,

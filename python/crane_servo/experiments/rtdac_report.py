@@ -6,12 +6,12 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ...design.gains import Gains
-from ...experiments.acceptance import check_run, passed
-from ...experiments.report import metrics_table, write_outputs
-from ...files.writers import summary_text
-from .loop import RtdacResult
-from .profile import Profile
+from ..design.gains import Gains
+from .acceptance import check_run, passed
+from .report import metrics_table, write_outputs
+from ..files.writers import summary_text
+from .rtdac_run import RtdacResult
+from ..links.rtdac.profile import Profile
 
 __all__ = ["write_rtdac_outputs", "rtdac_lines", "acceptance"]
 

@@ -33,12 +33,12 @@ import cffi
 import numpy as np
 
 from ..controller.binding import LibraryController, library_path, load
-from ..controller.config import ControllerConfig
+from ..types.config import ControllerConfig
 from ..design.gains import Gains
 from ..errors import ConfigError, CraneServoError
-from ..experiments.metrics import TripMetrics
+from .metrics import TripMetrics
 from ..model.trips import Trip, paper_trips
-from .plant import CranePlant
+from ..sim.plant import CranePlant
 
 __all__ = ["BatchResult", "STATUS_NAMES", "compiled_step", "load_sim", "pairwise_sum",
            "plant_struct_values", "run_batch", "sim_library_path"]

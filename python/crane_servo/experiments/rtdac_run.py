@@ -34,19 +34,19 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ...controller.binding import LibraryController
-from ...design.gains import Gains
-from ...errors import ConfigError, CraneServoError, ProtocolError, TransportError
-from ...experiments.closed_loop import ProgressFn
-from ...experiments.metrics import trip_metrics
-from ...experiments.paper import Run, Scenario
-from ...experiments.trace import PLANT_COLUMNS, TRACE_COLUMNS, Trace
-from ...model.trips import Trip, paper_trips
-from ..realtime import realtime_section
-from .backends import Backend
-from .codec import ConfigCounts, ReadFrame, WriteCommand, count_delta, encode_write
-from .profile import AXES, MOTORS, Profile
-from ..stop_signals import SignalGuard, Signalled
+from ..controller.binding import LibraryController
+from ..design.gains import Gains
+from ..errors import ConfigError, CraneServoError, ProtocolError, TransportError
+from .closed_loop import ProgressFn
+from .metrics import trip_metrics
+from .paper import Run, Scenario
+from .trace import PLANT_COLUMNS, TRACE_COLUMNS, Trace
+from ..model.trips import Trip, paper_trips
+from ..links.realtime import realtime_section
+from ..links.rtdac.backends import Backend
+from ..links.rtdac.codec import ConfigCounts, ReadFrame, WriteCommand, count_delta, encode_write
+from ..links.rtdac.profile import AXES, MOTORS, Profile
+from ..links.stop_signals import SignalGuard, Signalled
 
 __all__ = ["RTDAC_EXTRA_COLUMNS", "RTDAC_COLUMNS", "BoardInfo", "BoardSession", "SafeStop",
            "ForeignFrame", "LoopTiming", "RtdacResult", "run_rtdac"]

@@ -34,9 +34,9 @@ from ..errors import ConfigError
 
 if TYPE_CHECKING:
     from ..design.gains import Gains
-    from ..experiments.closed_loop import Controller
-    from ..experiments.paper import Scenario
-    from .config import ControllerConfig
+    from .closed_loop import Controller
+    from .paper import Scenario
+    from ..types.config import ControllerConfig
 
 __all__ = ["CONTROLLERS", "DOUBLE_ONLY", "backends", "build_controller", "controller_config"]
 
@@ -107,7 +107,7 @@ def build_controller(name: str, gains: "Gains", scenario: "Scenario | None" = No
     ConfigError
         For an unknown name or backend, or a scalar other than double for ``lqr``/``pid``.
     """
-    from ..experiments.closed_loop import make_controller
+    from .closed_loop import make_controller
 
     _check_name(name)
     if backend not in ("library", "python"):
@@ -117,17 +117,17 @@ def build_controller(name: str, gains: "Gains", scenario: "Scenario | None" = No
         return make_controller(servo, backend, scalar)  # type: ignore[arg-type]
     config = scenario.controller_config(gains) if scenario is not None else gains.config
     if name in ("zv", "zvd", "zv-rope", "zvd-rope"):
-        from .baselines.shaped import ShapedController
+        from ..controller.baselines.shaped import ShapedController
         kind, _, follow = name.partition("-")
         return ShapedController(config, kind, follow_rope=bool(follow), backend=backend,
                                 scalar=scalar)
     if scalar != "double":  # name in DOUBLE_ONLY
         raise ConfigError(f"controller {name} runs in double only")
     if name == "lqr":
-        from .baselines.lqr import LqrController, LqrSettings, design_lqr
+        from ..controller.baselines.lqr import LqrController, LqrSettings, design_lqr
         res_x, _, res_theta = gains.crane.resolution
         return LqrController(config, design_lqr(config, LqrSettings(
             x_err=res_x, theta_err=res_theta, x_resolution=res_x, theta_resolution=res_theta)),
             backend=backend)
-    from .baselines.pid import PidController
+    from ..controller.baselines.pid import PidController
     return PidController(config, backend=backend)

@@ -1,0 +1,1 @@
+"""Base types every room uses: the controller configuration, its rules and its hash."""
