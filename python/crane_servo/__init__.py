@@ -9,8 +9,19 @@ the nonlinear crane (:mod:`crane_servo.sim.plant`) and reproduce the paper's exp
 from .types.config import AxisConfig, ControllerConfig, Fault, Flag, HoistZone, Phase, Status
 from .errors import ConfigError, CraneServoError, DesignError, LibraryError
 
+
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml reads it from version.hpp)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("crane_servo")
+    except PackageNotFoundError:  # the source tree on the path, not installed
+        return "unknown"
+
+
 #: The package version.
-__version__ = "0.1.0"
+__version__ = _version()
 
 __all__ = [
     "AxisConfig", "ControllerConfig", "Fault", "Flag", "HoistZone", "Phase", "Status",

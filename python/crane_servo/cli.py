@@ -27,8 +27,11 @@ def _command_modules() -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="crane-servo", description="crane_servo: design, "
                                      "simulate, and run the overhead-crane servo controller")
+    parser.add_argument("--version", action="version", version=f"crane-servo {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in _command_modules():
         module = importlib.import_module(f"{commands.__name__}.{name}")

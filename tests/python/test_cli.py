@@ -35,3 +35,19 @@ def test_parity_reports_every_implementation(capsys):
     out = capsys.readouterr().out
     for name in ("double vs Python twin", "float  vs Python twin", "fixed  vs double"):
         assert name in out
+
+
+def test_version_is_the_one_version_hpp_holds(capsys):
+    """One version source: include/crane_servo/version.hpp (CMake and pyproject read it)."""
+    import re
+    from pathlib import Path
+
+    import pytest
+
+    header = (Path(__file__).resolve().parents[2] / "include" / "crane_servo" /
+              "version.hpp").read_text()
+    version = re.search(r'CRANE_SERVO_VERSION_STRING "([^"]+)"', header).group(1)
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out == f"crane-servo {version}\n"
