@@ -73,6 +73,7 @@ pytest: install
 	$(PY) -m pytest -q tests/python
 
 # Every libFuzzer target (tests/fuzz) under ASan + UBSan, a fixed number of inputs each,
+# then the hypothesis tests of every file format with 10,000 malformed documents each,
 # benchmark style: inputs, seconds, inputs/s and (C ABI) the calls made. ctest runs each for
 # a short fixed number of inputs. Seeds: tests/fuzz/corpus/<target>; the growing corpora
 # stay in build/fuzz. Defaults: 10^7 frames; 3 x 10^5 C ABI inputs (about 50 calls each,
@@ -83,7 +84,7 @@ FUZZ_C_ABI_RUNS  ?= 300000
 FUZZ_REPLAY_RUNS ?= 1000000
 FUZZ_TARGETS := frame_reader:$(FUZZ_FRAME_RUNS): c_abi:$(FUZZ_C_ABI_RUNS):c_abi \
                 replay_fixed:$(FUZZ_REPLAY_RUNS):replay replay_float:$(FUZZ_REPLAY_RUNS):replay
-fuzz: system
+fuzz: install
 	cmake -S tests/fuzz -B $(FUZZ_BUILD) -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
 	  -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(FUZZ_BUILD) -j $(JOBS)
@@ -99,6 +100,11 @@ fuzz: system
 	  calls=$$(sed -n 's/^c_abi_calls: //p' $(FUZZ_BUILD)/$$t.log | tail -1); \
 	  echo "fuzz_$$t: $$runs inputs in $$secs s = $$((runs / secs)) inputs/s$${calls:+, $$calls C ABI calls}, no finding"; \
 	done
+	@CRANE_SERVO_HYPOTHESIS=long $(PY) -m pytest -q -p no:cacheprovider --hypothesis-show-statistics \
+	  tests/python/test_file_formats_fuzz.py > $(FUZZ_BUILD)/hypothesis.log 2>&1 \
+	  || { echo "hypothesis: FINDING"; tail -60 $(FUZZ_BUILD)/hypothesis.log; exit 1; }
+	@echo "hypothesis, malformed files through the command line (CRANE_SERVO_HYPOTHESIS=long):"
+	@grep -E "^tests/.*::|passing examples|^[0-9]+ passed" $(FUZZ_BUILD)/hypothesis.log | sed 's/^ *- */  /'
 
 test: ctest pytest
 

@@ -70,12 +70,14 @@ class Processes:
 
     def __init__(self, folder: Path) -> None:
         self.folder, self.procs = folder, []
+        self.named: dict[str, Any] = {}
 
     def start(self, name: str, args: list[str], env: dict[str, str] | None = None) -> Any:
         log = open(self.folder / f"{name}.log", "w")
         proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=env,
                                 stdin=subprocess.DEVNULL)
         self.procs.append(proc)
+        self.named[name] = proc
         return proc
 
     def scheduler(self, name: str, creds: dict[str, str]) -> str:
@@ -99,12 +101,21 @@ class Processes:
                                  "1", "--no-nanny", "--host", "127.0.0.1", "--no-dashboard",
                                  "--name", name, *_tls_flags(creds)], env)
 
-    def joined(self, name: str, timeout: float = 30.0) -> None:
-        """Wait until worker ``name`` has registered with its scheduler (its log says so)."""
+    def joined(self, name: str, timeout: float = 120.0) -> None:
+        """Wait until worker ``name`` has registered with its scheduler (its log says so).
+
+        A worker registers 3-10 s after its start here (distributed's imports, the TLS
+        handshake); a full test run on a loaded 2-core machine once took over 30 s, so the
+        bound is 120 s, and a worker that exits fails at once with its log.
+        """
         log = self.folder / f"{name}.log"
         deadline = time.monotonic() + timeout
         while "Registered to:" not in log.read_text():
-            assert time.monotonic() < deadline, log.read_text()
+            proc = self.named[name]
+            assert proc.poll() is None, f"worker {name} exited {proc.returncode}: " \
+                                        f"{log.read_text()}"
+            assert time.monotonic() < deadline, f"worker {name} did not register in " \
+                                                f"{timeout:g} s: {log.read_text()}"
             time.sleep(0.1)
 
     def kill(self) -> None:
