@@ -32,8 +32,8 @@ from ...errors import ConfigError
 from .protocol import FrameReader
 from .transport import SerialLike
 
-__all__ = ["FaultRates", "FaultEvent", "FaultyPort", "CutPort", "ReplayPort", "Direction",
-           "frame_type"]
+__all__ = ["FaultRates", "FaultEvent", "PortWrapper", "FaultyPort", "CutPort", "ReplayPort",
+           "Direction", "frame_type"]
 
 #: Which way a fault acts: host to board (``"out"``), board to host (``"in"``), or both.
 Direction = Literal["out", "in", "both"]
@@ -174,7 +174,45 @@ class _Mangler:
             self.out += held
 
 
-class FaultyPort:
+class PortWrapper:
+    """A port in front of another: what it does not change, it forwards (pyserial's
+    ``timeout``, ``in_waiting``, ``read``, ``write``, ``flush``, ``close``)."""
+
+    def __init__(self, port: SerialLike) -> None:
+        self.port = port
+
+    @property
+    def timeout(self) -> float | None:
+        """Read timeout of the wrapped port [s] (None: block)."""
+        return self.port.timeout
+
+    @timeout.setter
+    def timeout(self, value: float | None) -> None:
+        self.port.timeout = value
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes received and not yet read."""
+        return self.port.in_waiting
+
+    def read(self, size: int = 1) -> bytes:
+        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
+        return self.port.read(size)
+
+    def write(self, data: bytes) -> int:
+        """Send ``data``; return the number of bytes taken."""
+        return self.port.write(data)
+
+    def flush(self) -> None:
+        """Wait until what was written has been sent."""
+        self.port.flush()
+
+    def close(self) -> None:
+        """Close the port."""
+        self.port.close()
+
+
+class FaultyPort(PortWrapper):
     """A port that damages the frames passing through it.
 
     Parameters
@@ -204,16 +242,6 @@ class FaultyPort:
         self.events: list[FaultEvent] = []
         self._out = _Mangler("out", out or FaultRates(), rng, self.events)
         self._in = _Mangler("in", inbound or FaultRates(), rng, self.events)
-
-    # pyserial's attribute, forwarded so the link can read it
-    @property
-    def timeout(self) -> float | None:
-        """Read timeout of the wrapped port [s] (None: block)."""
-        return self.port.timeout
-
-    @timeout.setter
-    def timeout(self, value: float | None) -> None:
-        self.port.timeout = value
 
     def counts(self) -> dict[str, int]:
         """Number of events per ``"<direction>.<kind>"``."""
@@ -265,10 +293,6 @@ class FaultyPort:
         self._drain_out()
         self.port.flush()
 
-    def close(self) -> None:
-        """Close the port."""
-        self.port.close()
-
 
 def frame_type(frame: bytes) -> int | None:
     """The message type of one encoded frame (with or without its delimiter), None if it is
@@ -277,7 +301,7 @@ def frame_type(frame: bytes) -> int | None:
     return int(frames[0].message.TYPE) if frames else None
 
 
-class CutPort:
+class CutPort(PortWrapper):
     """A port that is cut after ``after_frames`` frames written (counted by ``counts``).
 
     Parameters
@@ -309,15 +333,6 @@ class CutPort:
         self.duration = duration
         self.cut_at: float | None = None   # time.perf_counter() of the cut
         self._partial = bytearray()
-
-    @property
-    def timeout(self) -> float | None:
-        """Read timeout of the wrapped port [s] (None: block)."""
-        return self.port.timeout
-
-    @timeout.setter
-    def timeout(self, value: float | None) -> None:
-        self.port.timeout = value
 
     @property
     def is_cut(self) -> bool:
@@ -371,16 +386,9 @@ class CutPort:
             return b""
         return self.port.read(size)
 
-    def flush(self) -> None:
-        """Wait until what was written has been sent."""
-        self.port.flush()
-
-    def close(self) -> None:
-        """Close the port."""
-        self.port.close()
 
 
-class ReplayPort:
+class ReplayPort(PortWrapper):
     """A port that replays frames: after each counted frame written from the ``start``-th
     on, one recorded frame goes out too, ``count`` times in all.
 
@@ -421,15 +429,6 @@ class ReplayPort:
         self.replayed: list[bytes] = []
         self._partial = bytearray()
 
-    @property
-    def timeout(self) -> float | None:
-        """Read timeout of the wrapped port [s] (None: block)."""
-        return self.port.timeout
-
-    @timeout.setter
-    def timeout(self, value: float | None) -> None:
-        self.port.timeout = value
-
     def write(self, data: bytes) -> int:
         """Send ``data`` (and the replays it is due); return the number of bytes taken."""
         data = bytes(data)
@@ -457,19 +456,3 @@ class ReplayPort:
         self.replayed.append(frame)
         self.port.write(frame)
 
-    @property
-    def in_waiting(self) -> int:
-        """Bytes received and not yet read."""
-        return self.port.in_waiting
-
-    def read(self, size: int = 1) -> bytes:
-        """Return up to ``size`` received bytes (fewer, or none, when the timeout passes)."""
-        return self.port.read(size)
-
-    def flush(self) -> None:
-        """Wait until what was written has been sent."""
-        self.port.flush()
-
-    def close(self) -> None:
-        """Close the port."""
-        self.port.close()
