@@ -7,7 +7,7 @@
 //   acceleration steps split in halves half a pendulum period apart (zero-vibration shaping,
 //   the period from the measured rope), the lag of the first step caught up by a smooth
 //   correction within the first blend, then a smooth correction in t_p of what is left.
-// The Python twin (controller/twin.py) does the same operations in the same order.
+// The Python twin (controller/twin/) does the same operations in the same order.
 #ifndef CRANE_SERVO_ENHANCED_HPP
 #define CRANE_SERVO_ENHANCED_HPP
 

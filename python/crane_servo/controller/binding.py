@@ -6,7 +6,8 @@ library is looked up in ``$CRANE_SERVO_LIBRARY``, then in the package's ``_lib``
 (where ``pip install .`` puts it).
 
 :class:`LibraryController` has the interface of
-:class:`crane_servo.controller.twin.TwinController`, so the two are interchangeable.
+:class:`crane_servo.controller.twin.servo_controller.TwinController`, so the two are
+interchangeable.
 """
 
 from __future__ import annotations
@@ -216,7 +217,7 @@ class LibraryController:
             Applied voltages ``[u_x, u_l]`` (zero on a fault).
         signals : dict
             Every signal of the step: the keys of
-            :data:`crane_servo.controller.twin.SIGNAL_NAMES`.
+            :data:`crane_servo.controller.twin.servo_controller.SIGNAL_NAMES`.
         """
         u, _ = self.step_voltages(y_x, y_l, y_theta)
         return u, self.signals()

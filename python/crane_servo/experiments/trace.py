@@ -2,8 +2,9 @@
 
 The columns are fixed: the loop's indices, the plant's state (:data:`PLANT_COLUMNS`, the
 names of :data:`crane_servo.sim.plant.STATE_NAMES`) and the controller's signals
-(:data:`SIGNAL_COLUMNS`, the names of :data:`crane_servo.controller.twin.SIGNAL_NAMES`, which
-the library binding returns too). A row must give every column and nothing else:
+(:data:`SIGNAL_COLUMNS`, the names of
+:data:`crane_servo.controller.twin.servo_controller.SIGNAL_NAMES`, which the library binding
+returns too). A row must give every column and nothing else:
 :meth:`Trace.append` refuses a missing or an unknown key (:class:`TraceError`, naming it),
 so a renamed signal cannot turn into a column of zeros.
 
