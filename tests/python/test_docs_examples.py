@@ -11,10 +11,17 @@
   (with the gains header ``crane-servo design`` writes on the include path) and run: exit 0.
 
 A page's examples are one test; its commands see what its earlier commands wrote.
+
+README.md is run the same way, and every block of it must be one that runs (see
+``test_readme_examples_run``): its ``sh`` blocks are commands, one per line (a docs-test
+comment gives the reduced form as for ``console``), its ``python`` block is a doctest, its C
+snippet is compiled and run by ctest (``tests/consumers/readme_snippet``), and its ``text``
+block, the map of the tree, is checked path by path.
 """
 
 from __future__ import annotations
 
+import argparse
 import doctest
 import os
 import re
@@ -28,6 +35,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
+README = ROOT / "README.md"
+PACKAGE = ROOT / "python" / "crane_servo"
+README_MAX_LINES = 200  # issue 22: "a README of about 150-200 lines"
+README_FIGURE_MAX_BYTES = 150_000  # a figure that keeps the clone small
+#: The README heading whose ```c block ctest's readme_snippet consumer compiles and runs.
+README_C_HEADING = "## Using the library from C or C++"
 COMMAND_TIMEOUT_S = 600  # the longest reduced command (a paper run with plots) takes ~10 s
 
 
@@ -38,7 +51,7 @@ class Example:
     lang: str
     text: str
     line: int
-    reduced: tuple[str, ...] | None = None  # console: the docs-test comment's commands
+    reduced: tuple[str, ...] | None = None  # console, sh: the docs-test comment's commands
 
 
 _FENCE = re.compile(r"^(?P<indent> {0,3})(?P<fence>`{3,}|~{3,})\s*(?P<info>[^`\s]*)[^`]*$")
@@ -63,7 +76,7 @@ def parse_examples(text: str) -> list[Example]:
         reduced = None
         rest = "\n".join(lines[j + 1:]).lstrip("\n")
         comment = _DOCS_TEST.match(rest)
-        if comment and lang == "console":
+        if comment and lang in ("console", "sh"):
             reduced = tuple(line.strip().removeprefix("$ ").strip()
                             for line in comment.group("body").split("\n") if line.strip())
         examples.append(Example(lang, body, start + 1, reduced))
@@ -72,15 +85,20 @@ def parse_examples(text: str) -> list[Example]:
 
 
 def console_commands(example: Example) -> list[str]:
-    """The commands of a console block (its reduced form when it has one)."""
+    """The commands of a console or sh block (its reduced form when it has one).
+
+    A console block's commands are its ``$ `` lines; an sh block's every line that is not
+    blank or a comment.
+    """
     if example.reduced is not None:
         return list(example.reduced)
+    prompt = "$ " if example.lang == "console" else ""
     commands: list[str] = []
     lines = iter(example.text.split("\n"))
     for line in lines:
-        if not line.startswith("$ "):
+        if not line.startswith(prompt) or not line.strip() or line.lstrip().startswith("#"):
             continue
-        command = line[2:]
+        command = line[len(prompt):]
         while command.endswith("\\"):
             command = command[:-1].rstrip() + " " + next(lines, "").strip()
         commands.append(command.strip())
@@ -167,13 +185,19 @@ def _run_c(example: Example, tmp: Path, where: str) -> None:
                                   f"\n{done.stderr[-2000:]}")
 
 
-@pytest.mark.parametrize("page", pages(), ids=lambda p: str(p.relative_to(DOCS)))
-def test_page_examples_run(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def _enter_sandbox(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[Path, dict]:
+    """Make the sandbox root the working folder; return it and the commands' environment."""
     root = _sandbox(tmp_path)
     env = dict(os.environ, PATH=f"{tmp_path / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}",
                MPLBACKEND="Agg")
     monkeypatch.chdir(root)
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    return root, env
+
+
+@pytest.mark.parametrize("page", pages(), ids=lambda p: str(p.relative_to(DOCS)))
+def test_page_examples_run(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    root, env = _enter_sandbox(tmp_path, monkeypatch)
     namespace: dict = {"__name__": "__docs_example__"}
     name = str(page.relative_to(ROOT))
     ran = 0
@@ -218,3 +242,89 @@ def test_a_wrong_doctest_output_and_a_failing_command_fail(tmp_path: Path) -> No
     with pytest.raises(AssertionError, match="exited 3"):
         _run_console(Example("console", "$ true\n$ exit 3", 1), tmp_path, dict(os.environ),
                      "page.md:1")
+
+
+def tree_map_paths(text: str) -> list[Path]:
+    """The paths a map of the tree names: the first word of each line, an indented line's
+    under the last unindented one (``model/`` under ``python/crane_servo/``)."""
+    paths: list[Path] = []
+    parent = Path()
+    for line in text.splitlines():
+        if not line.strip():
+            continue
+        path = Path(line.split()[0])
+        if line.startswith(" "):
+            path = parent / path
+        else:
+            parent = path
+        paths.append(path)
+    return paths
+
+
+def _c_snippet_is_ctests(example: Example, text: str) -> None:
+    # The README's C snippet has no main(): ctest's readme_snippet consumer wraps it in one
+    # and runs it (tests/CMakeLists.txt); it takes the first ```c block after this heading.
+    heading = text.find(f"\n{README_C_HEADING}\n")
+    assert heading >= 0, f"README.md has no heading {README_C_HEADING!r} (ctest needs it)"
+    first_c = next(e for e in parse_examples(text[heading:]) if e.lang == "c")
+    assert first_c.text == example.text, (
+        f"README.md:{example.line}: a C block that is not the one under {README_C_HEADING!r}, "
+        f"which ctest runs")
+
+
+def test_readme_examples_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every block of the README runs as written, or is checked against what it shows.
+
+    ``make demo`` and ``make test`` cannot run here: both install into the shared ``.venv``,
+    and ``make test`` runs this very suite (13 minutes). Their block's docs-test comment
+    checks with ``make -n`` that each target runs what the README says it does and runs the
+    demo's command itself (without the figures, as the docs pages do).
+    """
+    text = README.read_text()
+    root, env = _enter_sandbox(tmp_path, monkeypatch)
+    namespace: dict = {"__name__": "__readme__"}
+    for example in parse_examples(text):
+        where = f"README.md:{example.line}"
+        if example.lang == "sh":
+            _run_console(example, root, env, where)
+        elif example.lang == "python":
+            _run_python(example, namespace, where)
+        elif example.lang == "c":
+            _c_snippet_is_ctests(example, text)
+        elif example.lang == "text":
+            missing = [str(p) for p in tree_map_paths(example.text) if not (ROOT / p).exists()]
+            assert not missing, f"{where}: the map names paths that do not exist: {missing}"
+        else:
+            pytest.fail(f"{where}: a {example.lang or 'plain'} block, which no test runs")
+
+
+def test_readme_map_and_command_table_match_the_code() -> None:
+    text = README.read_text()
+    maps = [e for e in parse_examples(text) if e.lang == "text"]
+    assert len(maps) == 1, "README.md: one text block, the map of the tree"
+    mapped = {p.name for p in tree_map_paths(maps[0].text)
+              if p.parent == PACKAGE.relative_to(ROOT)}
+    rooms = {d.name for d in PACKAGE.iterdir() if (d / "__init__.py").is_file()}
+    assert rooms <= mapped, f"README.md's map leaves out {sorted(rooms - mapped)}"
+
+    from crane_servo.cli import _parser  # the command line's own parser, as the docs use it
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    listed = set(re.findall(r"^\| `crane-servo ([a-z-]+)` \|", text, re.M))
+    assert listed == set(sub.choices), (
+        f"README.md's command table: missing {sorted(set(sub.choices) - listed)}, "
+        f"not commands {sorted(listed - set(sub.choices))}")
+
+
+def test_readme_is_short_and_shows_a_figure() -> None:
+    text = README.read_text()
+    lines = len(text.splitlines())
+    assert lines <= README_MAX_LINES, f"README.md has {lines} lines (at most {README_MAX_LINES})"
+    for command in ("make demo", "make test"):  # .ci/run and CI rely on the README naming them
+        assert command in text
+    figures = re.findall(r"!\[[^\]]+\]\(([^)\s]+\.png)\)", text)
+    assert figures, "README.md shows no PNG figure"
+    for figure in figures:
+        path = ROOT / figure
+        assert path.is_file(), f"README.md's figure {figure} does not exist"
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f"{figure} is not a PNG"
+        assert path.stat().st_size <= README_FIGURE_MAX_BYTES, f"{figure} is too large"
