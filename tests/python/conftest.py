@@ -9,11 +9,13 @@ they are.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 import shutil
+import signal
 from types import ModuleType
-from typing import Callable, Generator
+from typing import Callable, ContextManager, Generator, Iterator
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -100,3 +102,28 @@ def stream(gains):
     from crane_servo.experiments.parity import record_stream
 
     return record_stream(gains, backend="python")
+
+
+@contextlib.contextmanager
+def _default_dispositions() -> Iterator[None]:
+    """Children started inside get the default action of the stop signals (SIGINT, SIGTERM,
+    SIGHUP, SIGQUIT), as from a terminal: a shell without job control starts background jobs
+    with SIGINT ignored, ``nohup`` ignores SIGHUP, and an ignored signal stays ignored across
+    exec (rightly: the run then does not stop on it). A handler here becomes the default
+    action in a child."""
+    names = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
+    handler = {s: (signal.default_int_handler if s == "SIGINT" else lambda n, f: None)
+               for s in names}
+    previous = {s: signal.signal(getattr(signal, s), handler[s]) for s in names}
+    try:
+        yield
+    finally:
+        for s, old in previous.items():
+            signal.signal(getattr(signal, s), old)
+
+
+@pytest.fixture
+def default_dispositions() -> Callable[[], ContextManager[None]]:
+    """``with default_dispositions(): Popen(...)`` starts a child whose stop signals have their
+    default action, however the test run itself was started."""
+    return _default_dispositions

@@ -23,6 +23,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Callable, ContextManager
 
 import numpy as np
 import pytest
@@ -35,7 +36,6 @@ from crane_servo.target.image_gains import image_for
 from crane_servo.target.tools import source_dir
 
 IMAGE = "posix-float"
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
 
 
 @pytest.fixture(scope="module")
@@ -47,18 +47,11 @@ def build_root(require_tool, gains) -> Path:
     return root
 
 
-def _default_signals() -> None:
-    """In the child before exec: the stop signals at their default action, as from a
-    terminal (a shell without job control starts background jobs with SIGINT ignored, and
-    an ignored signal stays ignored across exec: Python would install no handler)."""
-    for s in STOP_SIGNALS:
-        signal.signal(s, signal.SIG_DFL)
-
-
-def _cli(*args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", "crane_servo", "hil", *args],
-                            env=dict(os.environ), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
+def _cli(dispositions: Callable[[], ContextManager[None]], *args: str) -> subprocess.Popen[str]:
+    with dispositions():  # the stop signals at their default action, as from a terminal
+        return subprocess.Popen([sys.executable, "-m", "crane_servo", "hil", *args],
+                                env=dict(os.environ), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
 
 
 class _Relay(threading.Thread):
@@ -133,7 +126,8 @@ def _check_one_line(proc, err: str, sig: signal.Signals) -> None:
     assert len(lines) == 1 and sig.name in lines[0], err
 
 
-def _signalled_run(image, sig: signal.Signals, at: int, out: Path, realtime: bool):
+def _signalled_run(image, sig: signal.Signals, at: int, out: Path, realtime: bool,
+                   dispositions: Callable[[], ContextManager[None]]):
     """One CLI run through the relay, ``sig`` sent as measurement ``at`` passes; returns
     (child, stdout, stderr, relay, whether the signal was sent, the board's Telemetry
     asked after the child exited)."""
@@ -148,7 +142,7 @@ def _signalled_run(image, sig: signal.Signals, at: int, out: Path, realtime: boo
     with launch(image) as board:
         relay = _Relay(board, kill_at)
         relay.start()
-        proc = _cli("--port", relay.path, "--trips", "1", "--out", str(out),
+        proc = _cli(dispositions, "--port", relay.path, "--trips", "1", "--out", str(out),
                     *(["--realtime"] if realtime else []))
         child.append(proc)
         try:
@@ -168,7 +162,7 @@ def _signalled_run(image, sig: signal.Signals, at: int, out: Path, realtime: boo
                                            (signal.SIGHUP, True), (signal.SIGQUIT, False)],
                          ids=["SIGINT", "SIGTERM", "SIGHUP-realtime", "SIGQUIT"])
 def test_signal_mid_run_stops_the_board_and_ends_cleanly(build_root, gains, tmp_path, sig,
-                                                         realtime) -> None:
+                                                         realtime, default_dispositions) -> None:
     paper = next(s for s in paper_scenarios() if s.name == "swing_control")
     image = image_for(IMAGE, gains, paper.controller_config(gains), build_root)
     # a seeded random sample of the 1400; real time: of the first 0.4 s, and up to three
@@ -178,7 +172,8 @@ def test_signal_mid_run_stops_the_board_and_ends_cleanly(build_root, gains, tmp_
     out = tmp_path / "out"
     for _ in range(3 if realtime else 1):
         at = int(rng.integers(5, 40) if realtime else rng.integers(50, 1300))
-        proc, stdout, err, relay, sent, t = _signalled_run(image, sig, at, out, realtime)
+        proc, stdout, err, relay, sent, t = _signalled_run(image, sig, at, out, realtime,
+                                                           default_dispositions)
         if sent or not (realtime and "link watchdog tripped" in stdout):
             break
         shutil.rmtree(out, ignore_errors=True)
@@ -212,12 +207,13 @@ def _firmware_child(pid: int) -> int:
     return 0
 
 
-def test_sigterm_on_a_started_firmware(build_root, tmp_path) -> None:
+def test_sigterm_on_a_started_firmware(build_root, tmp_path, default_dispositions) -> None:
     """``--firmware host``: the harness starts the firmware; SIGTERM at a seeded random time
     of the lockstep run of the four trips (5600 samples, 2 s or more): the run ends as above,
     and the firmware exits (its link closed: 0 V)."""
     out = tmp_path / "out"
-    proc = _cli("--firmware", "host", "--build-root", str(build_root), "--out", str(out))
+    proc = _cli(default_dispositions, "--firmware", "host", "--build-root", str(build_root),
+                "--out", str(out))
     try:
         firmware = 0
         deadline = time.monotonic() + 60.0

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -190,7 +189,7 @@ def test_real_time_run_ends_safely():
     assert abs(np.median(periods) - 0.01) < 1e-3  # paced at Ts
 
 
-def test_sigint_mid_run_leaves_pwm_zero(tmp_path: Path):
+def test_sigint_mid_run_leaves_pwm_zero(tmp_path: Path, default_dispositions):
     board = paper_board(PROFILE, record=True)
     # the board itself sends the Ctrl-C, as it applies write 300 and before it answers: the
     # run is interrupted at that write however fast it goes (lockstep, ~5 s in all)
@@ -205,19 +204,12 @@ def test_sigint_mid_run_leaves_pwm_zero(tmp_path: Path):
 
     board.handle = handle_and_interrupt  # type: ignore[method-assign]
     env = dict(os.environ)  # the same crane_servo as this process imports
-    # the child gets a terminal's Ctrl-C: a shell without job control starts its background
-    # jobs (a CI script's `make test &`) with SIGINT ignored, an ignored signal stays ignored
-    # across exec, and Python then installs no KeyboardInterrupt handler; a handler here
-    # becomes the default action in the child
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     with UdpBoardServer(board) as server:
-        try:
+        with default_dispositions():  # the child gets a terminal's Ctrl-C
             proc = subprocess.Popen(
                 [sys.executable, "-m", "crane_servo", "rtdac", "--backend", "udp", "--port",
                  str(server.port), "--out", str(tmp_path / "out")], env=env,
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        finally:
-            signal.signal(signal.SIGINT, previous)
         child.append(proc)
         try:
             out, err = proc.communicate(timeout=60)

@@ -9,7 +9,6 @@ the signal and the last frame the board acknowledged.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import signal
 import socket
@@ -18,7 +17,7 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Callable, ContextManager
 
 import numpy as np
 import pytest
@@ -117,25 +116,9 @@ class Relay:
         return ReadFrame.parse(reply[SEQ.size:])
 
 
-@contextlib.contextmanager
-def default_dispositions() -> Iterator[None]:
-    """Start children with the default action of the stop signals: a shell without job
-    control starts background jobs with SIGINT ignored, ``nohup`` ignores SIGHUP, and an
-    ignored signal stays ignored across exec (rightly: the run then does not stop on it). A
-    handler here becomes the default action in a child."""
-    names = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
-    handler = {s: (signal.default_int_handler if s == "SIGINT" else lambda n, f: None)
-               for s in names}
-    previous = {s: signal.signal(getattr(signal, s), handler[s]) for s in names}
-    try:
-        yield
-    finally:
-        for s, old in previous.items():
-            signal.signal(getattr(signal, s), old)
-
-
-def _client(port: int, out: Path) -> subprocess.Popen:
-    with default_dispositions():
+def _client(port: int, out: Path, dispositions: Callable[[], ContextManager[None]]
+            ) -> subprocess.Popen:
+    with dispositions():
         return subprocess.Popen(
             [sys.executable, "-m", "crane_servo", "rtdac", "--backend", "udp", "--port",
              str(port), "--trips", "1", "--out", str(out)],
@@ -152,8 +135,8 @@ def _finish(proc: subprocess.Popen) -> tuple[str, str]:
 
 
 @pytest.mark.parametrize("name", SIGNALS)
-def test_a_signal_mid_run_stops_the_motors_and_the_summary_names_it(name: str,
-                                                                    tmp_path: Path) -> None:
+def test_a_signal_mid_run_stops_the_motors_and_the_summary_names_it(
+        name: str, tmp_path: Path, default_dispositions) -> None:
     k = AT[name]
     child: list[subprocess.Popen] = []
 
@@ -163,7 +146,7 @@ def test_a_signal_mid_run_stops_the_motors_and_the_summary_names_it(name: str,
 
     with board_process(PROFILE) as port, Relay(port) as relay:
         relay.at_write = at_write
-        proc = _client(relay.port, tmp_path / "out")
+        proc = _client(relay.port, tmp_path / "out", default_dispositions)
         child.append(proc)
         out, err = _finish(proc)
         board = relay.read_board()
@@ -181,7 +164,8 @@ def test_a_signal_mid_run_stops_the_motors_and_the_summary_names_it(name: str,
     assert f"signal {name}" in out
 
 
-def test_sigkill_leaves_the_crane_to_the_boards_host_loss_timeout(tmp_path: Path) -> None:
+def test_sigkill_leaves_the_crane_to_the_boards_host_loss_timeout(
+        tmp_path: Path, default_dispositions) -> None:
     timeout = 0.3
     k = AT["SIGKILL"]
     child: list[subprocess.Popen] = []
@@ -194,7 +178,7 @@ def test_sigkill_leaves_the_crane_to_the_boards_host_loss_timeout(tmp_path: Path
     with board_process(PROFILE, extra=("--host-timeout-ms", f"{timeout * 1e3:g}")) as port, \
             Relay(port) as relay:
         relay.at_write = at_write
-        proc = _client(relay.port, tmp_path / "out")
+        proc = _client(relay.port, tmp_path / "out", default_dispositions)
         child.append(proc)
         _finish(proc)
         assert proc.returncode == -signal.SIGKILL

@@ -74,6 +74,7 @@ class Processes:
 
     def start(self, name: str, args: list[str], env: dict[str, str] | None = None) -> Any:
         log = open(self.folder / f"{name}.log", "w")
+        env = {**(os.environ if env is None else env), "PYTHONFAULTHANDLER": "1"}
         proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=env,
                                 stdin=subprocess.DEVNULL)
         self.procs.append(proc)
@@ -110,12 +111,15 @@ class Processes:
         """
         log = self.folder / f"{name}.log"
         deadline = time.monotonic() + timeout
+        proc = self.named[name]
         while "Registered to:" not in log.read_text():
-            proc = self.named[name]
             assert proc.poll() is None, f"worker {name} exited {proc.returncode}: " \
                                         f"{log.read_text()}"
-            assert time.monotonic() < deadline, f"worker {name} did not register in " \
-                                                f"{timeout:g} s: {log.read_text()}"
+            if time.monotonic() >= deadline:  # where it waits: faulthandler's stacks on SIGABRT
+                proc.send_signal(signal.SIGABRT)
+                proc.wait(timeout=10)
+                raise AssertionError(f"worker {name} did not register in {timeout:g} s: "
+                                     f"{log.read_text()[-6000:]}")
             time.sleep(0.1)
 
     def kill(self) -> None:
@@ -333,10 +337,11 @@ def test_each_result_is_released_once_written(tmp_path) -> None:
     assert held[-1] == 1, held
 
 
-def test_ctrl_c_prints_one_line(tmp_path) -> None:
+def test_ctrl_c_prints_one_line(tmp_path, default_dispositions) -> None:
     out = tmp_path / "out"
-    sweep = Sweep([str(_spec_file(tmp_path)), "--out", str(out), "--workers", "2"],
-                  new_session=True)
+    with default_dispositions():  # the child gets a terminal's Ctrl-C
+        sweep = Sweep([str(_spec_file(tmp_path)), "--out", str(out), "--workers", "2"],
+                      new_session=True)
     try:
         sweep.wait_for(" 1/12 chunks", timeout=60)
         os.killpg(sweep.proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
