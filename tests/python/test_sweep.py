@@ -278,10 +278,17 @@ def test_the_local_cluster_runs_its_workers_quiet() -> None:
 
     from crane_servo.experiments.sweep.runner import SWEEP_CLUSTER_CONFIG, local_cluster
 
+    import os
+
     before = {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG}
+    environ = dict(os.environ)
     with local_cluster(1) as cluster, Client(cluster) as client:
         seen = client.run(lambda: {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG})
         callbacks = client.run(lambda dask_worker: sorted(dask_worker.periodic_callbacks))
+        level = client.run(lambda: os.environ.get("DASK_LOGGING__DISTRIBUTED"))
+        assert dict(os.environ) == environ  # the workers' variables stayed theirs
     assert list(seen.values()) == [SWEEP_CLUSTER_CONFIG]
+    assert list(level.values()) == ["critical"]
     assert not any("profile" in name for name in next(iter(callbacks.values())))
     assert {key: dask.config.get(key) for key in SWEEP_CLUSTER_CONFIG} == before
+    assert dict(os.environ) == environ

@@ -102,11 +102,26 @@ def local_cluster(workers: int | None) -> Any:
     environ = {**dask.config.get("distributed.nanny.pre-spawn-environ"),
                "DASK_LOGGING__DISTRIBUTED": "critical"}
     with dask.config.set({**SWEEP_CLUSTER_CONFIG,
-                          "distributed.nanny.pre-spawn-environ": environ}), _sigint_ignored():
+                          "distributed.nanny.pre-spawn-environ": environ}), _sigint_ignored(), \
+            _environment_kept():
         # the scheduler's HTTP routes on a free loopback port (None still binds :8787)
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                             host="127.0.0.1", protocol="tls", security=security,
                             dashboard_address="127.0.0.1:0")
+
+
+@contextlib.contextmanager
+def _environment_kept() -> Iterator[None]:
+    """This process's environment as it was: the nannies of a local cluster run in this
+    process and write their workers' variables (``pre-spawn-environ``: the quiet log level,
+    single-threaded BLAS) into ``os.environ``, where every process started later would
+    inherit them (a worker started by the user after an in-process sweep logged nothing)."""
+    saved = dict(os.environ)
+    try:
+        yield
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
 
 
 @contextlib.contextmanager
