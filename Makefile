@@ -73,7 +73,8 @@ pytest: install
 	$(PY) -m pytest -q tests/python
 
 # Every libFuzzer target (tests/fuzz) under ASan + UBSan, a fixed number of inputs each,
-# then the hypothesis tests of every file format with 10,000 malformed documents each,
+# then the hypothesis tests of every file format, up to 10,000 malformed documents each
+# (hypothesis stops early when a format's generator has nothing new),
 # benchmark style: inputs, seconds, inputs/s and (C ABI) the calls made. ctest runs each for
 # a short fixed number of inputs. Seeds: tests/fuzz/corpus/<target>; the growing corpora
 # stay in build/fuzz. Defaults: 10^7 frames; 3 x 10^5 C ABI inputs (about 50 calls each,
@@ -104,7 +105,7 @@ fuzz: install
 	  tests/python/test_file_formats_fuzz.py > $(FUZZ_BUILD)/hypothesis.log 2>&1 \
 	  || { echo "hypothesis: FINDING"; tail -60 $(FUZZ_BUILD)/hypothesis.log; exit 1; }
 	@echo "hypothesis, malformed files through the command line (CRANE_SERVO_HYPOTHESIS=long):"
-	@grep -E "^tests/.*::|passing examples|^[0-9]+ passed" $(FUZZ_BUILD)/hypothesis.log | sed 's/^ *- */  /'
+	@grep -E "^tests/.*::|passing,|^[0-9]+ passed" $(FUZZ_BUILD)/hypothesis.log | sed 's/^ *- */  /'
 
 test: ctest pytest
 
