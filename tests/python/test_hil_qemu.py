@@ -54,11 +54,14 @@ def test_qemu_cut_link_zero_volts_and_the_link_fault(gains, require_tool) -> Non
     scenario = dataclasses.replace(paper, trips=tuple(paper_trips(gains.trajectories))[:1])
     image = image_for("an386-float", gains, scenario.controller_config(gains), root)
     with launch(image) as port:
-        # measurements stop after the 300th for 0.3 s of wall time; the board's watchdog,
-        # 1.5 Ts of its own (virtual, -icount) clock, trips meanwhile
-        cut = CutPort(port, after_frames=300, direction="out", duration=0.3,
+        # measurements stop after the 300th for 0.8 s of wall time; the board's watchdog,
+        # 1.5 Ts of its own (virtual, -icount) clock, trips meanwhile. 0.3 s was too short
+        # once in a few runs (the watchdog never tripped: QEMU's virtual clock had not
+        # reached 15 ms); 10 retransmissions 0.2 s apart outlast the cut, so the harness sees
+        # the board's fault, not a lost link
+        cut = CutPort(port, after_frames=300, direction="out", duration=0.8,
                       counts=lambda f: frame_type(f) == MsgType.MEASUREMENT)
-        result = run_hil(gains, scenario, cut, Lockstep(0.2, 5, watchdog=None),
+        result = run_hil(gains, scenario, cut, Lockstep(0.2, 10, watchdog=None),
                          target="mps2-an386", kick=5e-4)
     assert result.error is not None and "link watchdog" in result.error
     assert "\n" not in result.error
