@@ -30,7 +30,7 @@ def test_an_image_is_built_once_per_configuration_and_reused(gains, root) -> Non
     digest = f"{config_hash(config):016x}"
     assert first.build_dir == root / "fw-posix-float" / digest == image_dir(
         "posix-float", config, root)
-    assert said[0] == f"building posix float for gains 0x{digest}: about 15 s"
+    assert said[0] == f"building posix float for gains 0x{digest}: about 10 s"
     assert image_config(first) == config
     built = first.elf.stat().st_mtime_ns
 

@@ -25,8 +25,8 @@ from .tools import source_dir
 
 __all__ = ["BUILD_SECONDS", "image_config", "image_dir", "image_for"]
 
-#: What a first build takes on a 2-core machine [s] (measured: host 12 s, Cortex-M 25-35 s).
-BUILD_SECONDS = {False: 15, True: 35}
+#: What a first build takes on a 2-core machine [s] (measured: host 5-12 s, Cortex-M 10-16 s).
+BUILD_SECONDS = {False: 10, True: 15}
 
 
 def image_config(image: Image | str | Path) -> ControllerConfig:
